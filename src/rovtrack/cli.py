@@ -1,0 +1,214 @@
+"""The ``rovtrack`` command line: a thin layer over :mod:`rovtrack.runs` and friends.
+
+Exit statuses: 0 success; 2 bad input (scenario file, option); 3 the simulation diverged;
+1 any other error.
+"""
+
+from __future__ import annotations
+
+import sys
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from .errors import RovtrackError, ScenarioError, SimulationDiverged
+from .paper import DIFFERENCES, PAPER_RMSE, PAPER_SCENARIOS
+
+app = typer.Typer(
+    name="rovtrack",
+    help="Trajectory-tracking control of work-class ROVs: DSMC, STDSMC and NDO-STDSMC on a "
+    "4-DoF vehicle with 8 saturated thrusters (Zhang et al., JMSE 2022, 10(5), 601).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+out = Console()
+err = Console(stderr=True)
+
+EXIT_BAD_INPUT = 2
+EXIT_DIVERGED = 3
+
+
+@contextmanager
+def _errors():
+    """Turn rovtrack's typed errors into one-line messages and exit statuses."""
+    try:
+        yield
+    except ScenarioError as exc:
+        err.print(f"rovtrack: error: {exc}", markup=False, highlight=False, soft_wrap=True)
+        raise typer.Exit(EXIT_BAD_INPUT) from None
+    except SimulationDiverged as exc:
+        err.print(f"rovtrack: error: {exc}", markup=False, highlight=False, soft_wrap=True)
+        raise typer.Exit(EXIT_DIVERGED) from None
+    except RovtrackError as exc:
+        err.print(f"rovtrack: error: {exc}", markup=False, highlight=False, soft_wrap=True)
+        raise typer.Exit(1) from None
+
+
+def _check_choice(value: str | None, choices, option: str) -> None:
+    if value is not None and value not in choices:
+        err.print(
+            f"rovtrack: error: {option}: unknown value {value!r} (expected one of: "
+            f"{', '.join(choices)})",
+            markup=False,
+            highlight=False,
+        )
+        raise typer.Exit(EXIT_BAD_INPUT)
+
+
+def _engines() -> list[str]:
+    from .sim.engines import ENGINES
+
+    return list(ENGINES)
+
+
+ScenarioArg = Annotated[
+    str,
+    typer.Argument(
+        help="Scenario TOML file, or the name of a built-in one (scenario-a, scenario-b).",
+        show_default=False,
+    ),
+]
+EngineOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--engine",
+        help="Simulation engine: 'python' is the plain-Python reference loop. "
+        "Default: the fastest available.",
+    ),
+]
+FormatOpt = Annotated[
+    str, typer.Option("--format", help="Time-series file format: parquet or csv.")
+]
+
+
+@app.command()
+def run(
+    scenario: ScenarioArg,
+    out_dir: Annotated[
+        Path | None,
+        typer.Option("--out", help="Output directory. Default: results/<scenario>/<controller>."),
+    ] = None,
+    controller: Annotated[
+        str | None,
+        typer.Option(
+            "--controller",
+            help="Controller kind (dsmc, stdsmc, ndo-stdsmc); default: the file's [controller]. "
+            "The file's gains apply only when it names the same kind.",
+        ),
+    ] = None,
+    engine: EngineOpt = None,
+    timeseries_format: FormatOpt = "parquet",
+) -> None:
+    """Simulate one scenario; write metrics.json and the time series (one row per step)."""
+    from .control.registry import CONTROLLERS
+    from .runs import run_scenario, save_run
+    from .scenario import load_scenario
+
+    _check_choice(controller, list(CONTROLLERS), "--controller")
+    _check_choice(engine, _engines(), "--engine")
+    _check_choice(timeseries_format, ["parquet", "csv"], "--format")
+    with _errors():
+        sc = load_scenario(scenario)
+        done = run_scenario(sc, controller, engine)
+        target = out_dir or Path("results") / sc.name / done.controller
+        save_run(done, target, timeseries_format)
+    rmse = done.metrics["rmse"]
+    out.print(
+        f"{sc.name} / {done.controller}: RMSE x {rmse['x']:.5f} m, y {rmse['y']:.5f} m, "
+        f"z {rmse['z']:.5f} m, psi {rmse['psi']:.5f} rad -> {target}"
+    )
+
+
+def _comparison_table(label: str, ours: dict) -> Table:
+    table = Table(
+        title=f"Table {3 if label == 'A' else 4} — scenario {label}: RMSE, paper vs rovtrack",
+        title_justify="left",
+    )
+    table.add_column("axis")
+    for kind in ours:
+        table.add_column(f"{kind}\npaper", justify="right")
+        table.add_column(f"{kind}\nrovtrack", justify="right")
+    for axis in ("x", "y", "z", "psi"):
+        row = [axis]
+        for kind, metrics in ours.items():
+            row += [f"{PAPER_RMSE[label][kind][axis]:.5f}", f"{metrics['rmse'][axis]:.5f}"]
+        table.add_row(*row)
+    return table
+
+
+@app.command()
+def reproduce(
+    out_dir: Annotated[
+        Path, typer.Option("--out", help="Output directory.")
+    ] = Path("results/paper"),
+    engine: EngineOpt = None,
+    timeseries_format: FormatOpt = "parquet",
+) -> None:
+    """Run the paper's comparison (scenarios A and B x DSMC, STDSMC, NDO-STDSMC).
+
+    Prints Tables 3 and 4 beside ours and writes DIR/metrics.json as
+    {"A": {"dsmc": M, "stdsmc": M, "ndo-stdsmc": M}, "B": {...}} plus every run's files.
+    """
+    from .runs import reproduce as reproduce_runs
+    from .runs import reproduction_runs
+
+    _check_choice(engine, _engines(), "--engine")
+    _check_choice(timeseries_format, ["parquet", "csv"], "--format")
+    pairs = reproduction_runs()
+    with _errors(), Progress(
+        TextColumn("[progress.description]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=err,
+        transient=False,
+    ) as progress:
+        task = progress.add_task("reproducing the paper", total=len(pairs))
+
+        def done(label: str, kind: str) -> None:
+            progress.update(task, advance=1, description=f"scenario {label} / {kind} done")
+
+        table = reproduce_runs(out_dir, engine, timeseries_format, on_run_done=done)
+    for label in PAPER_SCENARIOS:
+        out.print(_comparison_table(label, table[label]))
+    out.print("Why the numbers differ from the paper's (rovtrack SPEC):")
+    for line in DIFFERENCES:
+        out.print(f"  - {line}", highlight=False)
+    out.print(f"metrics: {out_dir / 'metrics.json'}")
+
+
+@app.command()
+def check(scenario: ScenarioArg) -> None:
+    """Validate a scenario file without running it."""
+    from .scenario import load_scenario
+
+    with _errors():
+        sc = load_scenario(scenario)
+    out.print(
+        f"{sc.source}: ok — {sc.name}, {sc.steps} steps of {sc.dt} s, trajectory "
+        f"{sc.trajectory.kind}, {len(sc.disturbances)} disturbance(s), controller {sc.controller_kind}"
+    )
+
+
+@app.command()
+def scenarios() -> None:
+    """List the built-in scenario files and where they are."""
+    from .scenario import builtin_path, builtin_scenarios
+
+    for name in builtin_scenarios():
+        out.print(f"{name}\t{builtin_path(name)}", highlight=False)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

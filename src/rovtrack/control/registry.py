@@ -1,0 +1,54 @@
+"""The one table from controller ``kind`` to its class; users register their own here."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from ..vehicle.model import VehicleModel
+from .base import Controller
+from .gains import TABLE2, SlidingModeGains
+from .sliding import DSMC, NDOSTDSMC, STDSMC
+
+#: A factory builds a controller from the nominal model, the sample time and gain overrides.
+ControllerFactory = Callable[..., Controller]
+
+
+def _sliding_factory(cls):
+    def build(model: VehicleModel, sample_time: float, **gains) -> Controller:
+        return cls(model, SlidingModeGains.for_kind(cls.kind, **gains), sample_time)
+
+    build.__doc__ = cls.__doc__
+    build.gain_names = tuple(TABLE2[cls.kind])  # type: ignore[attr-defined]
+    return build
+
+
+CONTROLLERS: dict[str, ControllerFactory] = {
+    "dsmc": _sliding_factory(DSMC),
+    "stdsmc": _sliding_factory(STDSMC),
+    "ndo-stdsmc": _sliding_factory(NDOSTDSMC),
+}
+
+#: The paper's three controllers, in the order of its tables.
+PAPER_CONTROLLERS: tuple[str, ...] = ("dsmc", "stdsmc", "ndo-stdsmc")
+
+
+def register_controller(kind: str, factory: ControllerFactory) -> None:
+    """Make ``kind`` available to scenario files and the CLI.
+
+    ``factory(model, sample_time, **gains)`` must return an object passing
+    :func:`rovtrack.control.check_controller`.
+    """
+    if kind in CONTROLLERS:
+        raise ValueError(f"controller kind {kind!r} is already registered")
+    CONTROLLERS[kind] = factory
+
+
+def build_controller(kind: str, model: VehicleModel, sample_time: float, **gains) -> Controller:
+    """Instantiate the controller ``kind`` for the nominal ``model``."""
+    try:
+        factory = CONTROLLERS[kind]
+    except KeyError:
+        raise KeyError(
+            f"unknown controller kind {kind!r} (expected one of: {', '.join(CONTROLLERS)})"
+        ) from None
+    return factory(model, sample_time, **gains)

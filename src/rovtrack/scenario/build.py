@@ -1,0 +1,189 @@
+"""Load a scenario file and build the closed loop it describes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..control.registry import build_controller
+from ..disturbance import CableTMS, Constant, Sinusoid, SumOfDisturbances
+from ..errors import ScenarioError
+from ..reference import PaperA, PaperB, Waypoints
+from ..sim.loop import ClosedLoop
+from ..thrusters import PseudoInverseClipAllocator, ThrusterConfig
+from ..validation import read_toml
+from ..vehicle.loader import check_physical, load_preset, load_vehicle_file
+from ..vehicle.model import VehicleModel
+from ..vehicle.params import Vehicle
+from .schema import (
+    CableDisturbance,
+    ConstantDisturbance,
+    ScenarioFile,
+    SinusoidDisturbance,
+    WaypointsTrajectory,
+    parse_controller,
+    parse_scenario,
+)
+
+BUILTIN_PACKAGE = "rovtrack.scenario.builtin"
+
+
+def builtin_scenarios() -> list[str]:
+    """Names of the scenario files shipped with rovtrack (``scenario-a``, ``scenario-b``)."""
+    files = resources.files(BUILTIN_PACKAGE).iterdir()
+    return sorted(f.name[:-5] for f in files if f.name.endswith(".toml"))
+
+
+def builtin_path(name: str) -> Path:
+    """Filesystem path of a built-in scenario file."""
+    return Path(str(resources.files(BUILTIN_PACKAGE) / f"{name}.toml"))
+
+
+def resolve_scenario_path(name_or_path: str | Path) -> Path:
+    """A path as given, or a built-in name (``scenario-a``) when no such file exists."""
+    path = Path(name_or_path)
+    if path.exists():
+        return path
+    stem = path.name[:-5] if path.name.endswith(".toml") else path.name
+    if stem in builtin_scenarios() and path.parent == Path("."):
+        return builtin_path(stem)
+    return path
+
+
+def _trajectory(spec):
+    if isinstance(spec, WaypointsTrajectory):
+        return Waypoints(np.array(spec.t), np.array(spec.eta))
+    return {"paper-a": PaperA, "paper-b": PaperB}[spec.kind]()
+
+
+def _disturbance(spec):
+    if isinstance(spec, SinusoidDisturbance):
+        return Sinusoid(spec.amplitude, spec.omega, spec.phase, spec.frame)
+    if isinstance(spec, ConstantDisturbance):
+        return Constant(spec.value, spec.frame)
+    if isinstance(spec, CableDisturbance):
+        return CableTMS(spec.fx, spec.fy, spec.fz, spec.moment_arm, spec.frame)
+    raise TypeError(f"no builder for disturbance {spec!r}")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario: the file's content plus the nominal vehicle it names.
+
+    Use :meth:`build` to get a :class:`~rovtrack.sim.ClosedLoop` for one controller.
+    """
+
+    source: str
+    spec: ScenarioFile
+    trajectory: Any
+    disturbances: tuple[Any, ...]
+    controller: Any
+    vehicle: Vehicle
+    raw: dict[str, Any]
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    @property
+    def dt(self) -> float:
+        return self.spec.dt
+
+    @property
+    def steps(self) -> int:
+        return round(self.spec.duration / self.spec.dt)
+
+    @property
+    def controller_kind(self) -> str:
+        return self.controller.kind if hasattr(self.controller, "kind") else self.controller["kind"]
+
+    def controller_gains(self, kind: str) -> dict[str, Any]:
+        """Gains the file sets for ``kind`` (none when the file names another controller)."""
+        if kind != self.controller_kind:
+            return {}
+        if hasattr(self.controller, "gains"):
+            return self.controller.gains()
+        return {k: v for k, v in self.controller.items() if k != "kind"}
+
+    def plant_vehicle(self, delta: float | np.ndarray | None = None) -> Vehicle:
+        """The simulated vehicle: nominal coefficients × (1 + delta) (SPEC §2.3)."""
+        d = self.spec.uncertainty.delta if delta is None else delta
+        return self.vehicle.with_params(self.vehicle.params.with_uncertainty(d))
+
+    def build(
+        self,
+        controller: str | None = None,
+        delta: float | np.ndarray | None = None,
+        gains: dict[str, Any] | None = None,
+    ) -> ClosedLoop:
+        """The closed loop of this scenario.
+
+        Parameters
+        ----------
+        controller : controller kind; default the file's ``[controller] kind``.
+        delta : model uncertainty to use instead of the file's (scalar or 12 values).
+        gains : gain overrides on top of the file's (which apply only to the file's own kind).
+        """
+        kind = controller or self.controller_kind
+        all_gains = {**self.controller_gains(kind), **(gains or {})}
+        nominal = VehicleModel.from_params(self.vehicle.params)
+        try:
+            ctrl = build_controller(kind, nominal, self.dt, **all_gains)
+        except (KeyError, ValueError) as exc:
+            raise ScenarioError(self.source, "controller", str(exc).strip("'\"")) from None
+        return ClosedLoop(
+            plant=VehicleModel.from_params(self.plant_vehicle(delta).params),
+            nominal=nominal,
+            allocator=PseudoInverseClipAllocator(ThrusterConfig.from_vehicle(self.vehicle)),
+            controller=ctrl,
+            trajectory=_trajectory(self.trajectory),
+            disturbance=SumOfDisturbances([_disturbance(d) for d in self.disturbances]),
+            eta0=np.array(self.spec.initial.eta),
+            nu0=np.array(self.spec.initial.nu),
+            dt=self.dt,
+            steps=self.steps,
+            meta={"scenario": self.name, "source": self.source},
+        )
+
+    def with_controller(self, kind: str) -> Scenario:
+        """A copy whose ``[controller]`` is ``kind`` with Table 2 gains."""
+        from dataclasses import replace
+
+        return replace(self, controller=parse_controller({"kind": kind}, self.source))
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Read and validate a scenario file (or built-in name); raise :class:`ScenarioError`."""
+    path = resolve_scenario_path(name_or_path)
+    source = str(path)
+    if not path.exists():
+        raise ScenarioError(
+            source, "", f"file not found (built-in scenarios: {', '.join(builtin_scenarios())})"
+        )
+    raw = read_toml(path)
+    top, trajectory, disturbances, controller = parse_scenario(raw, source)
+    vehicle = _vehicle(top, path)
+    return Scenario(source, top, trajectory, tuple(disturbances), controller, vehicle, raw)
+
+
+def _vehicle(top: ScenarioFile, scenario_path: Path) -> Vehicle:
+    section = top.vehicle
+    if section.file is not None:
+        vehicle_path = Path(section.file)
+        if not vehicle_path.is_absolute():
+            vehicle_path = scenario_path.parent / vehicle_path
+        vehicle = load_vehicle_file(vehicle_path)
+    else:
+        try:
+            vehicle = load_preset(section.preset)
+        except ScenarioError as exc:
+            raise ScenarioError(str(scenario_path), "vehicle.preset", exc.expected) from None
+    overrides = section.overrides()
+    if overrides:
+        vehicle = vehicle.with_params(vehicle.params.replace(**overrides))
+        check_physical(vehicle.params, str(scenario_path), "vehicle")
+    return vehicle

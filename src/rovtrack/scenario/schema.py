@@ -1,0 +1,252 @@
+"""The scenario file format (TOML), as strict pydantic models.
+
+Unknown keys, wrong types, wrong vector lengths and non-physical values are errors that name the
+file and the key path. Tables chosen by a ``kind`` tag (trajectory, disturbance, controller) are
+dispatched through one explicit ``kind -> model`` table each.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import AfterValidator, Field, model_validator
+
+from ..disturbance import CableTMS
+from ..errors import ScenarioError
+from ..validation import Number, StrictModel, Vec4, validate
+
+PositiveNumber = Annotated[Number, Field(gt=0.0)]
+NonNegativeNumber = Annotated[Number, Field(ge=0.0)]
+
+
+def _seven(values: list[float]) -> list[float]:
+    if len(values) != 7:
+        raise ValueError(f"expected a list of 7 numbers (terms 1, X, Y, Z, X², Y², Z²), got {len(values)}")
+    return values
+
+
+def _gain(value: Any) -> float | list[float]:
+    values = value if isinstance(value, list) else [value]
+    if isinstance(value, list) and len(values) != 4:
+        raise ValueError(f"expected a number or a list of 4 numbers, got {len(values)} numbers")
+    for v in values:
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ValueError(f"expected a number or a list of 4 numbers, got {value!r}")
+        if not (v >= 0.0 and v != float("inf")):
+            raise ValueError(f"expected a finite gain >= 0, got {value!r}")
+    return [float(v) for v in values] if isinstance(value, list) else float(value)
+
+
+Poly7 = Annotated[list[Number], AfterValidator(_seven)]
+#: A controller gain: one non-negative number for all 4 DoF, or a list of 4.
+Gain = Annotated[Any, AfterValidator(_gain)]
+
+
+class VehicleSection(StrictModel):
+    """``[vehicle]``: a preset or a file, plus single-parameter overrides (SI units)."""
+
+    preset: str = "haima"
+    file: str | None = None
+    m: Number | None = None
+    Iz: Number | None = None
+    Xud: Number | None = None
+    Yvd: Number | None = None
+    Zwd: Number | None = None
+    Nrd: Number | None = None
+    Xu: Number | None = None
+    Yv: Number | None = None
+    Zw: Number | None = None
+    Nr: Number | None = None
+    Xuu: Number | None = None
+    Yvv: Number | None = None
+    Zww: Number | None = None
+    Nrr: Number | None = None
+    W_minus_B: Number | None = None
+
+    def overrides(self) -> dict[str, float]:
+        return {
+            k: v for k, v in self.model_dump().items() if k not in ("preset", "file") and v is not None
+        }
+
+
+class UncertaintySection(StrictModel):
+    """``[uncertainty]``: plant coefficients = nominal × (1 + delta) (SPEC §2.3; paper mode 0.2)."""
+
+    delta: Annotated[Number, Field(gt=-1.0)] = 0.2
+
+
+class InitialSection(StrictModel):
+    """``[initial]``: ``eta`` (inertial; m, m, m, rad) and ``nu`` (body; m/s, rad/s)."""
+
+    eta: Vec4 = [0.0, 0.0, 0.0, 0.0]
+    nu: Vec4 = [0.0, 0.0, 0.0, 0.0]
+
+
+# -- trajectory -------------------------------------------------------------------------------
+class PaperATrajectory(StrictModel):
+    kind: Literal["paper-a"]
+
+
+class PaperBTrajectory(StrictModel):
+    kind: Literal["paper-b"]
+
+
+class WaypointsTrajectory(StrictModel):
+    """Timed poses, linearly interpolated; held with zero velocity after the last."""
+
+    kind: Literal["waypoints"]
+    t: Annotated[list[Number], Field(min_length=1)]
+    eta: Annotated[list[Vec4], Field(min_length=1)]
+
+    @model_validator(mode="after")
+    def _consistent(self) -> WaypointsTrajectory:
+        if len(self.t) != len(self.eta):
+            raise ValueError(f"expected as many poses in eta as times in t ({len(self.t)}), got {len(self.eta)}")
+        if any(b <= a for a, b in zip(self.t, self.t[1:])):
+            raise ValueError("expected strictly increasing times in t")
+        return self
+
+
+TRAJECTORIES: dict[str, type[StrictModel]] = {
+    "paper-a": PaperATrajectory,
+    "paper-b": PaperBTrajectory,
+    "waypoints": WaypointsTrajectory,
+}
+
+
+# -- disturbances -----------------------------------------------------------------------------
+class SinusoidDisturbance(StrictModel):
+    """``amplitude * sin(omega t + phase)`` per axis; N, N, N, N m; rad/s; rad."""
+
+    kind: Literal["sinusoid"]
+    amplitude: Vec4
+    omega: Vec4
+    phase: Vec4 = [0.0, 0.0, 0.0, 0.0]
+    frame: Literal["body", "inertial"] = "body"
+
+
+class ConstantDisturbance(StrictModel):
+    kind: Literal["constant"]
+    value: Vec4
+    frame: Literal["body", "inertial"] = "body"
+
+
+class CableDisturbance(StrictModel):
+    """TMS cable force (SPEC §3.1): polynomial coefficients of f_X, f_Y, f_Z in (X, Y, Z)."""
+
+    kind: Literal["cable-tms"]
+    fx: Poly7 = list(CableTMS.PAPER_FX)
+    fy: Poly7 = list(CableTMS.PAPER_FY)
+    fz: Poly7 = list(CableTMS.PAPER_FZ)
+    moment_arm: Number = CableTMS.PAPER_MOMENT_ARM
+    frame: Literal["inertial", "body"] = "inertial"
+
+
+DISTURBANCES: dict[str, type[StrictModel]] = {
+    "sinusoid": SinusoidDisturbance,
+    "constant": ConstantDisturbance,
+    "cable-tms": CableDisturbance,
+}
+
+
+# -- controller -------------------------------------------------------------------------------
+class SlidingModeController(StrictModel):
+    """Gains of DSMC / STDSMC / NDO-STDSMC; each a scalar or a 4-vector, defaults Table 2."""
+
+    kind: Literal["dsmc", "stdsmc", "ndo-stdsmc"]
+    gamma1: Gain | None = None
+    gamma2: Gain | None = None
+    rho1: Gain | None = None
+    rho2: Gain | None = None
+    rho3: Gain | None = None
+    k: Gain | None = None
+    K: Gain | None = None
+
+    def gains(self) -> dict[str, Any]:
+        return {k: v for k, v in self.model_dump().items() if k != "kind" and v is not None}
+
+
+class AllocationSection(StrictModel):
+    """``[allocation]``: paper mode is the clipped pseudo-inverse."""
+
+    kind: Literal["pinv-clip"] = "pinv-clip"
+
+
+class ScenarioFile(StrictModel):
+    """The top level; the tagged tables are validated separately (see :func:`parse_scenario`)."""
+
+    name: str
+    description: str = ""
+    duration: PositiveNumber = 160.0
+    dt: PositiveNumber = 0.01
+    seed: Annotated[int, Field(ge=0)] | None = None
+    vehicle: VehicleSection = VehicleSection()
+    uncertainty: UncertaintySection = UncertaintySection()
+    initial: InitialSection = InitialSection()
+    trajectory: dict[str, Any]
+    disturbance: list[dict[str, Any]] = []
+    controller: dict[str, Any] = {"kind": "ndo-stdsmc"}
+    allocation: AllocationSection = AllocationSection()
+
+    @model_validator(mode="after")
+    def _whole_steps(self) -> ScenarioFile:
+        steps = round(self.duration / self.dt)
+        if steps < 1 or abs(steps * self.dt - self.duration) > 1e-9 * self.duration:
+            raise ValueError(
+                f"expected duration ({self.duration} s) to be a whole number of steps dt ({self.dt} s)"
+            )
+        return self
+
+
+def validate_tagged(
+    data: dict[str, Any], models: dict[str, type[StrictModel]], source: str, path: str
+):
+    """Validate a ``kind``-tagged table against the model its tag names."""
+    kind = data.get("kind")
+    if kind is None:
+        raise ScenarioError(source, f"{path}.kind", f"missing required key (one of: {', '.join(models)})")
+    if kind not in models:
+        raise ScenarioError(
+            source, f"{path}.kind", f"unknown kind {kind!r} (expected one of: {', '.join(models)})"
+        )
+    return validate(models[kind], data, source, path)
+
+
+def parse_scenario(data: dict[str, Any], source: str):
+    """Validate a whole parsed scenario file.
+
+    Returns
+    -------
+    (ScenarioFile, trajectory model, list of disturbance models, controller model or dict)
+    """
+    top = validate(ScenarioFile, data, source)
+    trajectory = validate_tagged(top.trajectory, TRAJECTORIES, source, "trajectory")
+    disturbances = [
+        validate_tagged(d, DISTURBANCES, source, f"disturbance[{i}]")
+        for i, d in enumerate(top.disturbance)
+    ]
+    controller = parse_controller(top.controller, source)
+    return top, trajectory, disturbances, controller
+
+
+def parse_controller(data: dict[str, Any], source: str, path: str = "controller"):
+    """The ``[controller]`` table: built-in kinds are validated strictly, their gains per kind."""
+    from ..control.gains import TABLE2
+    from ..control.registry import CONTROLLERS
+
+    kind = data.get("kind")
+    if kind not in CONTROLLERS:
+        raise ScenarioError(
+            source, f"{path}.kind",
+            f"unknown controller kind {kind!r} (expected one of: {', '.join(CONTROLLERS)})",
+        )
+    if kind not in TABLE2:  # a user-registered controller: its factory validates its own gains
+        return data
+    model = validate(SlidingModeController, data, source, path)
+    for name in model.gains():
+        if name not in TABLE2[kind]:
+            raise ScenarioError(
+                source, f"{path}.{name}",
+                f"not a gain of {kind} (expected one of: {', '.join(TABLE2[kind])})",
+            )
+    return model

@@ -1,0 +1,125 @@
+"""Labelled simulation results (SPEC §5's log) that convert to pandas."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+#: Suffixes of 4-vectors' columns: generalized axes x/surge, y/sway, z/heave, psi/yaw.
+AXES: tuple[str, ...] = ("x", "y", "z", "psi")
+#: Suffixes of body velocity columns.
+VELOCITY_AXES: tuple[str, ...] = ("u", "v", "w", "r")
+
+#: Logged 4-vector series: attribute -> column prefix.
+_VECTOR_SERIES: dict[str, str] = {
+    "eta": "eta",
+    "eta_d": "eta_d",
+    "eta_d_dot": "eta_d_dot",
+    "error": "e",
+    "tau_c": "tau_c",
+    "tau_T": "tau_T",
+    "tau_d": "tau_d",
+    "tau_L": "tau_L",
+    "tau_hat_L": "tau_hat_L",
+}
+
+
+@dataclass
+class SimResult:
+    """One closed-loop run, one row per step ``k = 0 … n-1`` (logged before the plant step).
+
+    Attributes (shape ``(n, 4)`` unless stated; frames and units as SPEC §1)
+    ----------
+    t : (n,) time, s.
+    eta, nu : pose (inertial) and body velocity.
+    eta_d, eta_d_dot : reference pose and rate (inertial).
+    error : ``eta_d - eta``, yaw wrapped to [-pi, pi).
+    u_cmd : (n, m) thrusts asked for before saturation, N.
+    u : (n, m) thrusts applied after saturation, N.
+    saturated : (n, m) bool, thruster at a limit.
+    tau_c : desired body force of the controller.
+    tau_T : applied body force ``B_T u``.
+    tau_d : external disturbance, body frame.
+    tau_L : lumped disturbance ``M0 nu_dot + N0(nu) - tau_T`` (SPEC §4.1).
+    tau_hat_L : the observer's estimate, or None for controllers without one.
+    meta : scenario name, controller kind, dt, thrust limits, ...
+    """
+
+    t: np.ndarray
+    eta: np.ndarray
+    nu: np.ndarray
+    eta_d: np.ndarray
+    eta_d_dot: np.ndarray
+    error: np.ndarray
+    u_cmd: np.ndarray
+    u: np.ndarray
+    saturated: np.ndarray
+    tau_c: np.ndarray
+    tau_T: np.ndarray
+    tau_d: np.ndarray
+    tau_L: np.ndarray
+    tau_hat_L: np.ndarray | None
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def steps(self) -> int:
+        return self.t.size
+
+    @property
+    def dt(self) -> float:
+        return float(self.meta["dt"])
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Flat, named columns (the CSV/Parquet layout; see ``docs/notation.md``)."""
+        cols: dict[str, np.ndarray] = {"t": self.t}
+        for attr, prefix in _VECTOR_SERIES.items():
+            values = getattr(self, attr)
+            if attr == "eta":
+                cols.update({f"eta_{a}": values[:, i] for i, a in enumerate(AXES)})
+                cols.update({f"nu_{a}": self.nu[:, i] for i, a in enumerate(VELOCITY_AXES)})
+                continue
+            if values is None:
+                continue
+            cols.update({f"{prefix}_{a}": values[:, i] for i, a in enumerate(AXES)})
+        for j in range(self.u.shape[1]):
+            cols[f"u_cmd_{j + 1}"] = self.u_cmd[:, j]
+            cols[f"u_{j + 1}"] = self.u[:, j]
+            cols[f"sat_{j + 1}"] = self.saturated[:, j]
+        return cols
+
+    def to_frame(self):
+        """A :class:`pandas.DataFrame` of :meth:`columns`, indexed by step."""
+        import pandas as pd
+
+        return pd.DataFrame(self.columns())
+
+    @classmethod
+    def from_frame(cls, frame, meta: dict[str, Any]) -> SimResult:
+        """Rebuild a result from :meth:`to_frame`'s layout (e.g. a ``timeseries.parquet``)."""
+
+        def vec(prefix: str, axes=AXES):
+            names = [f"{prefix}_{a}" for a in axes]
+            if not all(n in frame.columns for n in names):
+                return None
+            return frame[names].to_numpy(dtype=float)
+
+        m = sum(1 for c in frame.columns if c.startswith("u_cmd_"))
+        return cls(
+            t=frame["t"].to_numpy(dtype=float),
+            eta=vec("eta"),
+            nu=vec("nu", VELOCITY_AXES),
+            eta_d=vec("eta_d"),
+            eta_d_dot=vec("eta_d_dot"),
+            error=vec("e"),
+            u_cmd=frame[[f"u_cmd_{j + 1}" for j in range(m)]].to_numpy(dtype=float),
+            u=frame[[f"u_{j + 1}" for j in range(m)]].to_numpy(dtype=float),
+            saturated=frame[[f"sat_{j + 1}" for j in range(m)]].to_numpy(dtype=bool),
+            tau_c=vec("tau_c"),
+            tau_T=vec("tau_T"),
+            tau_d=vec("tau_d"),
+            tau_L=vec("tau_L"),
+            tau_hat_L=vec("tau_hat_L"),
+            meta=dict(meta),
+        )

@@ -1,0 +1,102 @@
+"""Writing and reading run directories, atomically.
+
+A run directory holds ``metrics.json``, ``timeseries.parquet`` (or ``.csv``), ``run.json``
+(provenance: scenario, controller, engine, versions, date) and ``scenario.toml`` (a copy of the
+file that was run). Every file is written to a temporary name in the same directory and renamed
+into place, so a reader never sees half a file and an interrupted write leaves nothing behind.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import RovtrackError
+from .sim.result import SimResult
+
+TIMESERIES_FORMATS = ("parquet", "csv")
+
+
+class RunDirectoryError(RovtrackError, FileNotFoundError):
+    """A directory is not a (complete) rovtrack run."""
+
+
+def _atomic(path: Path, write: Callable[[Path], None]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        write(tmp_path)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp_path, 0o666 & ~umask)
+        os.replace(tmp_path, path)
+    except BaseException:
+        tmp_path.unlink(missing_ok=True)
+        raise
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def write_json(path: Path, data: Any) -> None:
+    """Write ``data`` as indented JSON, atomically."""
+    text = json.dumps(_jsonable(data), indent=2, allow_nan=False) + "\n"
+    _atomic(Path(path), lambda p: p.write_text(text, encoding="utf-8"))
+
+
+def write_text(path: Path, text: str) -> None:
+    """Write a text file atomically."""
+    _atomic(Path(path), lambda p: p.write_text(text, encoding="utf-8"))
+
+
+def write_timeseries(path: Path, result: SimResult) -> Path:
+    """Write one row per step; the format follows the suffix (``.parquet`` or ``.csv``)."""
+    path = Path(path)
+    frame = result.to_frame()
+    if path.suffix == ".parquet":
+        _atomic(path, lambda p: frame.to_parquet(p, index=False))
+    elif path.suffix == ".csv":
+        _atomic(path, lambda p: frame.to_csv(p, index=False, float_format="%.17g"))
+    else:
+        raise ValueError(f"unknown time-series format {path.suffix!r} (use .parquet or .csv)")
+    return path
+
+
+def timeseries_path(run_dir: Path) -> Path:
+    """The time-series file of a run directory, whichever format it was written in."""
+    for fmt in TIMESERIES_FORMATS:
+        candidate = Path(run_dir) / f"timeseries.{fmt}"
+        if candidate.exists():
+            return candidate
+    raise RunDirectoryError(f"{run_dir}: no timeseries.parquet or timeseries.csv (not a run directory?)")
+
+
+def read_run(run_dir: Path) -> tuple[SimResult, dict[str, Any]]:
+    """Load a run directory written by ``rovtrack run``: the result and its ``run.json``."""
+    import pandas as pd
+
+    run_dir = Path(run_dir)
+    info_path = run_dir / "run.json"
+    if not info_path.exists():
+        raise RunDirectoryError(f"{run_dir}: no run.json (not a rovtrack run directory)")
+    info = json.loads(info_path.read_text(encoding="utf-8"))
+    ts = timeseries_path(run_dir)
+    frame = pd.read_parquet(ts) if ts.suffix == ".parquet" else pd.read_csv(ts)
+    return SimResult.from_frame(frame, info.get("meta", {})), info
