@@ -45,7 +45,8 @@ DIFFERENCES: tuple[str, ...] = (
     "Scenario A cable: f_X, f_Y are taken as inertial-frame forces and rotated into the body "
     "frame (SPEC §3.1).",
     "Scenario B trajectory: the paper's (from its ref. [11]) is unavailable; rovtrack uses its "
-    "own design with the same operating conditions: fixed depth, fixed height, fixed yaw (SPEC §3.2).",
+    "own design with the same operating conditions: fixed depth, fixed height, fixed yaw "
+    "(SPEC §3.2).",
     "Model uncertainty: +20 % on all 12 hydrodynamic coefficients (SPEC §2.3).",
     "4-DoF plant with the paper's saturated 8-thruster layout and pinv + clip allocation; the "
     "paper's DSMC/STDSMC were designed on a 6-DoF model (paper §4).",

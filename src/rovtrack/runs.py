@@ -1,4 +1,4 @@
-"""Running scenarios and the paper reproduction: the library behind ``rovtrack run``/``reproduce``."""
+"""Running scenarios and the paper reproduction: the library behind ``run`` and ``reproduce``."""
 
 from __future__ import annotations
 
@@ -41,7 +41,7 @@ def run_scenario(
 
 
 def save_run(run: Run, out_dir: Path, timeseries_format: str = "parquet") -> Path:
-    """Write ``metrics.json``, ``timeseries.<fmt>``, ``run.json`` and ``scenario.toml`` to ``out_dir``."""
+    """Write metrics.json, timeseries.<fmt>, run.json and scenario.toml into ``out_dir``."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_timeseries(out_dir / f"timeseries.{timeseries_format}", run.result)

@@ -85,7 +85,9 @@ def timeseries_path(run_dir: Path) -> Path:
         candidate = Path(run_dir) / f"timeseries.{fmt}"
         if candidate.exists():
             return candidate
-    raise RunDirectoryError(f"{run_dir}: no timeseries.parquet or timeseries.csv (not a run directory?)")
+    raise RunDirectoryError(
+        f"{run_dir}: no timeseries.parquet or timeseries.csv (not a run directory?)"
+    )
 
 
 def read_run(run_dir: Path) -> tuple[SimResult, dict[str, Any]]:

@@ -53,7 +53,9 @@ class SlidingModeGains:
             raise KeyError(f"no Table 2 gains for controller kind {kind!r}")
         unknown = set(overrides) - set(TABLE2[kind])
         if unknown:
-            raise KeyError(f"{kind} has no gain(s) {sorted(unknown)}; it has {sorted(TABLE2[kind])}")
+            raise KeyError(
+                f"{kind} has no gain(s) {sorted(unknown)}; it has {sorted(TABLE2[kind])}"
+            )
         values = {f.name: 0.0 for f in fields(cls)}
         values.update(TABLE2[kind])
         values.update(overrides)

@@ -60,7 +60,6 @@ class VehicleFile(StrictModel):
     thrusters: list[ThrusterEntry] = Field(min_length=1)
 
 
-
 def preset_names() -> list[str]:
     """Names of the vehicle presets shipped with rovtrack."""
     files = resources.files(PRESET_PACKAGE).iterdir()

@@ -1,0 +1,78 @@
+"""The CLI contracts: files, JSON keys, column names."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+from typer.testing import CliRunner
+
+from rovtrack.cli import app
+
+SHORT = """
+name = "cli-short"
+duration = 3.0
+dt = 0.01
+[initial]
+eta = [0.0, 9.0, 9.0, 0.0]
+[trajectory]
+kind = "paper-a"
+[[disturbance]]
+kind = "cable-tms"
+[controller]
+kind = "stdsmc"
+"""
+
+AXES = {"x", "y", "z", "psi"}
+
+
+def test_run_writes_metrics_and_one_row_per_step(write_scenario, tmp_path):
+    file = write_scenario(SHORT)
+    out = tmp_path / "run"
+    result = CliRunner().invoke(
+        app,
+        ["run", str(file), "--controller", "ndo-stdsmc", "--out", str(out), "--engine", "python"],
+    )
+    assert result.exit_code == 0, result.output
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert set(metrics["rmse"]) == AXES and set(metrics["mean"]) == AXES
+    assert len(metrics["chattering"]["tv_per_thruster"]) == 8
+    assert "tv_mean" in metrics["chattering"]
+    assert len(metrics["saturation"]) == 8
+    assert set(metrics["observer_rmse"]) == AXES
+    assert metrics["effort"] > 0
+    frame = pd.read_parquet(out / "timeseries.parquet")
+    assert len(frame) == 300
+    for column in ("t", "eta_x", "nu_r", "eta_d_z", "e_psi", "u_1", "u_cmd_8", "sat_3",
+                   "tau_c_x", "tau_T_y", "tau_d_z", "tau_L_psi", "tau_hat_L_x"):  # fmt: skip
+        assert column in frame.columns
+    info = json.loads((out / "run.json").read_text())
+    assert info["controller"] == "ndo-stdsmc" and info["scenario"] == "cli-short"
+    assert (out / "scenario.toml").read_text() == file.read_text()
+
+
+def test_run_csv_and_no_observer_columns_without_observer(write_scenario, tmp_path):
+    out = tmp_path / "run"
+    result = CliRunner().invoke(
+        app, ["run", str(write_scenario(SHORT)), "--out", str(out), "--format", "csv"]
+    )
+    assert result.exit_code == 0, result.output
+    frame = pd.read_csv(out / "timeseries.csv")
+    assert len(frame) == 300 and "tau_hat_L_x" not in frame.columns
+    assert json.loads((out / "metrics.json").read_text())["observer_rmse"] is None
+
+
+def test_diverged_run_exits_3_and_writes_nothing(write_scenario, tmp_path):
+    text = SHORT.replace('kind = "cable-tms"', 'kind = "constant"\nvalue = [1e9, 0, 0, 0]')
+    out = tmp_path / "run"
+    result = CliRunner().invoke(app, ["run", str(write_scenario(text)), "--out", str(out)])
+    assert result.exit_code == 3
+    assert "diverged" in result.stderr
+    assert not (out / "metrics.json").exists()
+
+
+def test_check_and_scenarios_commands():
+    runner = CliRunner()
+    listing = runner.invoke(app, ["scenarios"])
+    assert "scenario-a" in listing.output and "scenario-b" in listing.output
+    assert runner.invoke(app, ["check", "scenario-a"]).exit_code == 0

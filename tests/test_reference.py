@@ -1,0 +1,71 @@
+"""Trajectories of SPEC §3: values at known times and rates equal to the derivative."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from rovtrack.reference import PaperA, PaperB, Waypoints
+
+
+def numeric_rate(traj, t, h=1e-6):
+    return (traj(t + h)[0] - traj(t - h)[0]) / (2 * h)
+
+
+@pytest.mark.parametrize("traj", [PaperA(), PaperB()], ids=["paper-a", "paper-b"])
+def test_rate_is_the_derivative_inside_segments(traj):
+    for t in np.linspace(0.5, 159.5, 97):
+        if any(abs(t - b) < 1e-3 for b in (40, 50, 60, 100, 120)):
+            continue
+        np.testing.assert_allclose(traj(t)[1], numeric_rate(traj, t), atol=1e-6)
+
+
+def test_paper_a_matches_the_printed_legs_and_spec_depth():
+    traj = PaperA()
+    k = 0.1 * math.pi
+    for t, x, y, psi in [
+        (0, 0, 10, 0),
+        (20, 10, 10, 0),
+        (50, 20, 5, -math.pi / 2),
+        (80, 10, 0, -math.pi),
+        (110, 0, -5, -math.pi / 2),
+        (140, 10, -10, 0),
+    ]:
+        eta_d, _ = traj(t)
+        z = 5 - 4 * math.cos(k * y) + 5 * math.sin(k * x)
+        np.testing.assert_allclose(eta_d, [x, y, z, psi], atol=1e-12)
+    assert traj(0.0)[0][2] == pytest.approx(9.0)  # consistent with eta_0
+
+
+def test_paper_b_legs_and_heading_reversal():
+    traj = PaperB()
+    np.testing.assert_allclose(traj(25)[0], [10, 0, 10, 0])
+    y = 0.4 * 25
+    np.testing.assert_allclose(traj(75)[0], [20, y, 10 + 2 * math.sin(0.1 * math.pi * y), 0])
+    np.testing.assert_allclose(traj(130)[0], [10, 20, 10, math.pi])
+    for t in (50, 100):  # position is continuous across the legs
+        np.testing.assert_allclose(traj(t - 1e-9)[0][:3], traj(t)[0][:3], atol=1e-6)
+
+
+def test_waypoints_interpolate_and_hold():
+    traj = Waypoints(
+        np.array([0.0, 30.0, 60.0]), np.array([[0, 0, 5, 0], [15, 0, 5, 0], [15, 10, 8, 1.5]])
+    )
+    eta_d, rate = traj(15.0)
+    np.testing.assert_allclose(eta_d, [7.5, 0, 5, 0])
+    np.testing.assert_allclose(rate, [0.5, 0, 0, 0])
+    _, rate = traj(30.0)  # the slope of [t_i, t_i+1) at its left end
+    np.testing.assert_allclose(rate, [0, 10 / 30, 3 / 30, 1.5 / 30])
+    eta_d, rate = traj(100.0)
+    np.testing.assert_allclose(eta_d, [15, 10, 8, 1.5])
+    np.testing.assert_allclose(rate, 0)
+    eta_d, rate = traj(-1.0)
+    np.testing.assert_allclose(eta_d, [0, 0, 5, 0])
+    np.testing.assert_allclose(rate, 0)
+
+
+def test_waypoints_reject_non_increasing_times():
+    with pytest.raises(ValueError, match="strictly increasing"):
+        Waypoints(np.array([0.0, 0.0]), np.zeros((2, 4)))
