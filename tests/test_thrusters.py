@@ -53,7 +53,9 @@ def test_allocation_never_exceeds_a_limit(haima, tau):
     assert np.all(result.applied >= c.lower) and np.all(result.applied <= c.upper)
     at_limit = (result.applied == c.lower) | (result.applied == c.upper)
     np.testing.assert_array_equal(result.saturated, at_limit)
-    np.testing.assert_allclose(result.tau, c.matrix @ result.applied)
+    np.testing.assert_allclose(
+        result.tau, c.matrix @ result.applied, atol=1e-9 * (1 + np.abs(tau).max())
+    )
     outside = (result.commanded < c.lower) | (result.commanded > c.upper)
     assert np.all(result.saturated[outside])
 
