@@ -69,10 +69,92 @@ class VehicleSection(StrictModel):
         }
 
 
+def _delta_range(values: list[float]) -> list[float]:
+    if len(values) != 2:
+        raise ValueError(f"expected a list of 2 numbers [low, high], got {len(values)}")
+    lo, hi = values
+    if not lo < hi:
+        raise ValueError(f"expected low < high, got {values!r}")
+    return values
+
+
+#: ``[low, high]`` with ``low < high``.
+Range = Annotated[list[Number], AfterValidator(_delta_range)]
+
+
+class DisturbanceRandomization(StrictModel):
+    """``[uncertainty.disturbance]``: per-run randomization of the disturbances (Monte Carlo only).
+
+    Applies to every ``sinusoid`` (amplitude and phase) and ``constant`` (value) disturbance; the
+    ``cable-tms`` force is never changed. Without this table the disturbances are the file's.
+    """
+
+    amplitude_scale: Range | None = None
+    phase: Range | None = None
+    per_axis: bool = True
+
+    @model_validator(mode="after")
+    def _positive_scale(self) -> DisturbanceRandomization:
+        if self.amplitude_scale is not None and self.amplitude_scale[0] < 0.0:
+            raise ValueError(f"expected amplitude_scale >= 0, got {self.amplitude_scale!r}")
+        return self
+
+
+class InitialRandomization(StrictModel):
+    """``[uncertainty.initial]``: half-widths of uniform offsets of ``[initial]`` (Monte Carlo).
+
+    ``eta`` in m, m, m, rad; ``nu`` in m/s, m/s, m/s, rad/s; each >= 0 (0: not randomized).
+    """
+
+    eta: Vec4 = Field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0])
+    nu: Vec4 = Field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0])
+
+    @model_validator(mode="after")
+    def _non_negative(self) -> InitialRandomization:
+        for name in ("eta", "nu"):
+            if any(v < 0.0 for v in getattr(self, name)):
+                values = getattr(self, name)
+                raise ValueError(f"expected half-widths >= 0 in {name}, got {values!r}")
+        return self
+
+
 class UncertaintySection(StrictModel):
-    """``[uncertainty]``: plant coefficients = nominal × (1 + delta) (SPEC §2.3; paper mode 0.2)."""
+    """``[uncertainty]``: plant coefficients = nominal × (1 + delta) (SPEC §2.3; paper mode 0.2).
+
+    ``delta`` is the single-run perturbation (all 12 coefficients). The other keys describe the
+    Monte Carlo draws (``rovtrack mc``, ``rovtrack run --mc-index``; docs/montecarlo.md): each
+    coefficient's ``delta_i`` independently from ``distribution`` — ``"uniform"`` on ``range``
+    (default ``[-0.2, 0.2]``) or ``"normal"`` with ``mean`` and ``std``, clipped into ``range``
+    (default ``mean ± 3 std``); every value of ``range`` must be > -1.
+    """
 
     delta: Annotated[Number, Field(gt=-1.0)] = 0.2
+    distribution: Literal["uniform", "normal"] = "uniform"
+    range: Range | None = None
+    mean: Number | None = None
+    std: Annotated[Number, Field(gt=0.0)] | None = None
+    disturbance: DisturbanceRandomization | None = None
+    initial: InitialRandomization | None = None
+
+    @model_validator(mode="after")
+    def _consistent(self) -> UncertaintySection:
+        if self.distribution == "uniform" and (self.std is not None or self.mean is not None):
+            raise ValueError('mean and std apply only to distribution = "normal"')
+        if self.distribution == "normal" and self.std is None:
+            raise ValueError('distribution = "normal" needs std')
+        lo, _ = self.delta_range()
+        if lo <= -1.0:
+            raise ValueError(f"expected every delta of the range > -1, got low = {lo!r}")
+        return self
+
+    def delta_range(self) -> tuple[float, float]:
+        """The interval the Monte Carlo ``delta_i`` lie in (clip bounds of the normal)."""
+        if self.range is not None:
+            return float(self.range[0]), float(self.range[1])
+        if self.distribution == "normal":
+            mean, std = self.mean or 0.0, float(self.std or 0.0)
+            return mean - 3.0 * std, mean + 3.0 * std
+        return -0.2, 0.2
 
 
 class InitialSection(StrictModel):
