@@ -1,5 +1,17 @@
 """Scenario files: the strict TOML format and the closed loops they describe."""
 
-from .build import Scenario, builtin_path, builtin_scenarios, load_scenario, resolve_scenario_path
+from .build import (
+    Scenario,
+    builtin_path,
+    builtin_scenarios,
+    load_scenario,
+    resolve_scenario_path,
+)
 
-__all__ = ["Scenario", "builtin_path", "builtin_scenarios", "load_scenario", "resolve_scenario_path"]
+__all__ = [
+    "Scenario",
+    "builtin_path",
+    "builtin_scenarios",
+    "load_scenario",
+    "resolve_scenario_path",
+]
