@@ -104,6 +104,18 @@ def run(
     ] = None,
     engine: EngineOpt = None,
     timeseries_format: FormatOpt = "parquet",
+    mc_seed: Annotated[
+        int | None,
+        typer.Option("--mc-seed", help="Monte Carlo campaign seed (default: the file's `seed`)."),
+    ] = None,
+    mc_index: Annotated[
+        int | None,
+        typer.Option(
+            "--mc-index",
+            help="Run number I of the campaign `rovtrack mc --seed S`: same plant, disturbances "
+            "and initial state as its row I (docs/montecarlo.md).",
+        ),
+    ] = None,
 ) -> None:
     """Simulate one scenario; write metrics.json and the time series (one row per step)."""
     from .control.registry import CONTROLLERS
@@ -115,7 +127,12 @@ def run(
     _check_choice(timeseries_format, ["parquet", "csv"], "--format")
     with _errors():
         sc = load_scenario(scenario)
-        done = run_scenario(sc, controller, engine)
+        if mc_seed is None and mc_index is None:
+            done = run_scenario(sc, controller, engine)
+        else:
+            from .montecarlo.commands import monte_carlo_run
+
+            done = monte_carlo_run(sc, controller, engine, mc_seed, mc_index)
         target = out_dir or Path("results") / sc.name / done.controller
         save_run(done, target, timeseries_format)
     rmse = done.metrics["rmse"]
@@ -203,6 +220,11 @@ def scenarios() -> None:
 
     for name in builtin_scenarios():
         out.print(f"{name}\t{builtin_path(name)}", highlight=False)
+
+
+from .montecarlo.commands import register as _register_montecarlo  # noqa: E402
+
+_register_montecarlo(app)
 
 
 def main() -> None:

@@ -43,8 +43,14 @@ class CampaignOutcome:
 
 
 def _differences(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
-    keys = sorted(set(old) | set(new))
-    return [k for k in keys if old.get(k) != new.get(k)]
+    out = []
+    for key in sorted(set(old) | set(new)):
+        a, b = old.get(key), new.get(key)
+        if a == b:
+            continue
+        simple = all(v is None or isinstance(v, (int, float, str)) for v in (a, b))
+        out.append(f"{key} (campaign: {a!r}, now: {b!r})" if simple else key)
+    return out
 
 
 def prepare(plan: CampaignPlan, out_dir: Path, resume: bool) -> set[int]:
