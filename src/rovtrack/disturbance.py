@@ -6,6 +6,7 @@ scenario A depends on the vehicle's position.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Protocol, runtime_checkable
 
@@ -24,8 +25,12 @@ class Disturbance(Protocol):
 
 
 def inertial_to_body(psi: float, f: np.ndarray) -> np.ndarray:
-    """Rotate the x-y components of an inertial force into the body frame: ``J(psi)^T f``."""
-    c, s = np.cos(psi), np.sin(psi)
+    """Rotate the x-y components of an inertial force into the body frame: ``J(psi)^T f``.
+
+    ``psi`` is the yaw (rad); ``f`` is ``[f_X, f_Y, f_Z, M_psi]`` (N, N, N, N m). ``math.cos`` and
+    ``math.sin`` (the C library's) are used, as in the compiled engine.
+    """
+    c, s = math.cos(psi), math.sin(psi)
     return np.array([c * f[0] + s * f[1], -s * f[0] + c * f[1], f[2], f[3]])
 
 
@@ -65,7 +70,11 @@ class CableTMS:
         """``[f_X, f_Y, f_Z, M_psi]`` before any rotation (N, N, N, N m)."""
         X, Y, Z = eta[0], eta[1], eta[2]
         basis = np.array([1.0, X, Y, Z, X * X, Y * Y, Z * Z])
-        f = self.coefficients @ basis
+        # coefficients @ basis, summed term by term in CABLE_TERMS order (a fixed order that
+        # the compiled engine repeats; a BLAS product may round differently).
+        f = self.coefficients[:, 0] * basis[0]
+        for j in range(1, len(CABLE_TERMS)):
+            f = f + self.coefficients[:, j] * basis[j]
         return np.array([f[0], f[1], f[2], self.moment_arm * (f[0] + f[1] + f[2])])
 
     def __call__(self, t: float, eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
@@ -93,7 +102,10 @@ class Sinusoid:
         self.frame = frame
 
     def __call__(self, t: float, eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
-        f = self.amplitude * np.sin(self.omega * t + self.phase)
+        arg = self.omega * t + self.phase
+        # math.sin per axis (the C library's sine, as the compiled engine); numpy's vectorized
+        # sine may differ in the last bit on some CPUs.
+        f = self.amplitude * np.array([math.sin(a) for a in arg])
         return inertial_to_body(eta[3], f) if self.frame == "inertial" else f
 
 

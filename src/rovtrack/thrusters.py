@@ -20,6 +20,24 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
+def ordered_matvec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``a @ x`` with every row summed left to right: ``(a_i0 x_0 + a_i1 x_1) + a_i2 x_2 + ...``.
+
+    Equal to ``a @ x`` up to rounding. A BLAS product may sum in another order or fuse
+    multiply-adds; this fixed order is what the compiled engine repeats operation by operation
+    (``docs/engine.md``).
+
+    Parameters
+    ----------
+    a : matrix, shape (p, q).
+    x : vector, shape (q,).
+    """
+    out = a[:, 0] * x[0]
+    for j in range(1, a.shape[1]):
+        out = out + a[:, j] * x[j]
+    return out
+
+
 @dataclass(frozen=True)
 class ThrusterConfig:
     """The layout as arrays.
@@ -91,7 +109,7 @@ class PseudoInverseClipAllocator:
         self._pinv = config.pseudo_inverse()
 
     def allocate(self, tau_c: np.ndarray) -> Allocation:
-        commanded = self._pinv @ tau_c
+        commanded = ordered_matvec(self._pinv, tau_c)
         applied = np.clip(commanded, self.config.lower, self.config.upper)
         saturated = (applied <= self.config.lower) | (applied >= self.config.upper)
-        return Allocation(commanded, applied, self.config.matrix @ applied, saturated)
+        return Allocation(commanded, applied, ordered_matvec(self.config.matrix, applied), saturated)

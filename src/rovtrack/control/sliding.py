@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..angles import pose_error
-from ..vehicle.dynamics import nonlinear_terms, rotation_inverse
+from ..vehicle.dynamics import inertial_to_body, nonlinear_terms
 from ..vehicle.model import VehicleModel
 from .gains import SlidingModeGains
 from .observer import NonlinearDisturbanceObserver
@@ -35,7 +35,7 @@ def super_twisting_reference(
     SPEC choice: the printed ``K1`` is ``Gamma1``, so that (22) follows from (20).
     """
     rate = eta_d_dot + gains.gamma1 * eta_e + gains.rho1 * signed_sqrt(s_w) + gains.k * s_w
-    return rotation_inverse(psi) @ rate
+    return inertial_to_body(psi, rate)
 
 
 def linear_reference(
@@ -46,7 +46,7 @@ def linear_reference(
     gains: SlidingModeGains,
 ) -> np.ndarray:
     """DSMC's ``v_c`` (reaching law of its ref. [11], Remark 1): ``J^-1(eta_d_dot + G1 eta_e + rho1 S_w)``."""
-    return rotation_inverse(psi) @ (eta_d_dot + gains.gamma1 * eta_e + gains.rho1 * s_w)
+    return inertial_to_body(psi, eta_d_dot + gains.gamma1 * eta_e + gains.rho1 * s_w)
 
 
 class DoubleLoopSlidingMode:

@@ -35,8 +35,19 @@ def _python_batch(loops: Sequence[ClosedLoop], workers: int | None = None) -> li
     return results
 
 
+def _compiled_batch(
+    loops: Sequence[ClosedLoop], workers: int | None = None
+) -> list[dict[str, Any]]:
+    from .compiled import batch_metrics  # imports numba: only when asked for
+
+    return batch_metrics(loops, workers)
+
+
 #: engine name -> batch runner ``(loops, workers) -> list of metrics dicts``.
-BATCH_ENGINES: dict[str, Callable[..., list[dict[str, Any]]]] = {"python": _python_batch}
+BATCH_ENGINES: dict[str, Callable[..., list[dict[str, Any]]]] = {
+    "python": _python_batch,
+    "compiled": _compiled_batch,
+}
 
 
 def run_batch(

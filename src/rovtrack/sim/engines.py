@@ -1,7 +1,9 @@
 """Simulation engines behind one call: ``run_loop(loop, engine)``.
 
 ``"python"`` is the plain-Python reference loop (:func:`rovtrack.sim.loop.simulate`), the
-executable specification. Other engines register here and must reproduce it.
+executable specification. ``"compiled"`` (the default) is the numba kernel of
+:mod:`rovtrack.sim.compiled`, which reproduces it operation by operation (``docs/engine.md``).
+Other engines register here and must reproduce it.
 """
 
 from __future__ import annotations
@@ -11,11 +13,18 @@ from collections.abc import Callable
 from .loop import ClosedLoop, simulate
 from .result import SimResult
 
+
+def _compiled(loop: ClosedLoop) -> SimResult:
+    from .compiled import simulate_compiled  # imports numba: only when asked for
+
+    return simulate_compiled(loop)
+
+
 #: engine name -> function running a closed loop to a full result.
-ENGINES: dict[str, Callable[[ClosedLoop], SimResult]] = {"python": simulate}
+ENGINES: dict[str, Callable[[ClosedLoop], SimResult]] = {"python": simulate, "compiled": _compiled}
 
 #: The engine used when none is asked for.
-DEFAULT_ENGINE = "python"
+DEFAULT_ENGINE = "compiled"
 
 
 def run_loop(loop: ClosedLoop, engine: str | None = None) -> SimResult:

@@ -90,6 +90,20 @@ class ClosedLoop:
     meta: dict[str, Any] = field(default_factory=dict)
 
 
+def run_meta(loop: ClosedLoop) -> dict[str, Any]:
+    """The ``meta`` of a run's :class:`SimResult` (shared by every engine)."""
+    ctrl = loop.controller
+    return {
+        "dt": loop.dt,
+        "steps": loop.steps,
+        "lower": loop.allocator.config.lower.tolist(),
+        "upper": loop.allocator.config.upper.tolist(),
+        "thrusters": list(loop.allocator.config.names),
+        "controller": getattr(ctrl, "kind", type(ctrl).__name__),
+        **loop.meta,
+    }
+
+
 def simulate(loop: ClosedLoop) -> SimResult:
     """Run the closed loop of SPEC §5 in plain Python and return every logged series.
 
@@ -137,21 +151,12 @@ def simulate(loop: ClosedLoop) -> SimResult:
         eta, nu = rk4_step(loop.plant, t, eta, nu, alloc.tau, loop.disturbance, dt)  # 6
         loop.limits.check(k, t + dt, eta, nu)
 
-    meta = {
-        "dt": dt,
-        "steps": n,
-        "lower": loop.allocator.config.lower.tolist(),
-        "upper": loop.allocator.config.upper.tolist(),
-        "thrusters": list(loop.allocator.config.names),
-        "controller": getattr(ctrl, "kind", type(ctrl).__name__),
-        **loop.meta,
-    }
     return SimResult(
         t=t_log,
         u_cmd=u_cmd,
         u=u,
         saturated=sat,
         tau_hat_L=tau_hat if has_estimate else None,
-        meta=meta,
+        meta=run_meta(loop),
         **log,
     )

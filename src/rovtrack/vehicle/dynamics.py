@@ -7,6 +7,7 @@ frame (N, N, N, N m).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -25,6 +26,43 @@ def rotation(psi: float) -> np.ndarray:
 def rotation_inverse(psi: float) -> np.ndarray:
     """``J(psi)^-1 = J(psi)^T`` (J is orthonormal): inertial rates to body velocities."""
     return rotation(psi).T
+
+
+def body_to_inertial(psi: float, nu: np.ndarray) -> np.ndarray:
+    """``J(psi) nu`` of (1), written out in a fixed operation order.
+
+    Equal to ``rotation(psi) @ nu`` up to rounding; the explicit form is what the compiled
+    engine repeats operation by operation (a BLAS product may sum in another order or use FMA).
+
+    Parameters
+    ----------
+    psi : yaw, rad.
+    nu : body velocity ``[u, v, w, r]`` (m/s, rad/s), body frame.
+
+    Returns
+    -------
+    ``[x_dot, y_dot, z_dot, psi_dot]`` (m/s, rad/s), inertial frame.
+    """
+    c, s = math.cos(psi), math.sin(psi)
+    return np.array([c * nu[0] - s * nu[1], s * nu[0] + c * nu[1], nu[2], nu[3]])
+
+
+def inertial_to_body(psi: float, v: np.ndarray) -> np.ndarray:
+    """``J(psi)^-1 v = J(psi)^T v``, written out in a fixed operation order.
+
+    Equal to ``rotation_inverse(psi) @ v`` up to rounding (see :func:`body_to_inertial`).
+
+    Parameters
+    ----------
+    psi : yaw, rad.
+    v : an inertial-frame 4-vector (rates m/s, rad/s, or forces N, N m).
+
+    Returns
+    -------
+    The same vector in the body frame (x-y block rotated, z and psi unchanged).
+    """
+    c, s = math.cos(psi), math.sin(psi)
+    return np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2], v[3]])
 
 
 def coriolis_times_nu(model: VehicleModel, nu: np.ndarray) -> np.ndarray:
@@ -67,7 +105,7 @@ def state_derivative(
     disturbance: ForceField,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Right-hand side of (2): ``(eta_dot, nu_dot)`` with ``tau_d`` evaluated at (t, eta, nu)."""
-    eta_dot = rotation(eta[3]) @ nu
+    eta_dot = body_to_inertial(eta[3], nu)
     nu_dot = acceleration(model, nu, thrust + disturbance(t, eta, nu))
     return eta_dot, nu_dot
 

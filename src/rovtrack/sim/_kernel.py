@@ -1,0 +1,488 @@
+"""The numba kernel of the compiled engine: every numba-specific line of rovtrack lives here.
+
+One closed-loop step repeats SPEC §5 (and :func:`rovtrack.sim.loop.simulate`) operation by
+operation, in the same order, so that the compiled engine reproduces the plain-Python loop to
+the last bit wherever the C library and IEEE arithmetic allow (``docs/engine.md``). The
+NDO-STDSMC loop is chaotic in its thrust commands, so "close" would not be enough: a different
+summation order or a fused multiply-add grows into visible differences.
+
+Design rules (measured, see ``/work/shared/ARCHITECTURE.md``, "What numba rewards"):
+
+- module-level ``@njit(cache=True)`` functions only, calling each other directly; components are
+  chosen by integer tags (``TRAJ_*``, ``DIST_*``, ``CTRL_*``), never passed as functions;
+- inputs are flat ``int64`` / ``float64`` arrays whose layout is given by the ``F_*``, ``I_*``,
+  ``D_*``, ``M_*`` and ``S_*`` constants below (packed by :mod:`rovtrack.sim.compiled`);
+- no ``fastmath`` (no reassociation, no FMA contraction), ``error_model="numpy"`` (IEEE
+  division, as numpy arrays in the Python loop).
+
+Frames and units are SPEC §1's: ``eta = [x, y, z, psi]`` inertial (m, rad), ``nu = [u, v, w, r]``
+body (m/s, rad/s), forces body frame (N, N m), time s.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+# -- component tags -----------------------------------------------------------------------------
+CTRL_DSMC, CTRL_STDSMC, CTRL_NDO_STDSMC = 0, 1, 2
+TRAJ_WAYPOINTS, TRAJ_PAPER_A, TRAJ_PAPER_B = 0, 1, 2
+DIST_CABLE, DIST_SINUSOID, DIST_CONSTANT = 0, 1, 2
+FRAME_BODY, FRAME_INERTIAL = 0, 1
+STATUS_OK, STATUS_DIVERGED = 0, 1
+
+# -- per-run integer header (one row of ``ints``) ---------------------------------------------
+I_CTRL = 0  # CTRL_* tag
+I_TRAJ = 1  # TRAJ_* tag
+I_THRUSTERS = 2  # m, number of thrusters
+I_STEPS = 3  # n, number of steps
+I_KNOTS = 4  # number of trajectory knots
+I_DIST_START = 5  # first row of this run's disturbances in ``dists``
+I_DIST_COUNT = 6  # number of disturbances (summed in order)
+I_FLOAT_BASE = 7  # offset of this run's float block in ``floats``
+I_TRAJ_OFFSET = 8  # absolute offset of the trajectory block in ``floats``
+N_INTS = 9
+
+# -- one row of ``dists`` ---------------------------------------------------------------------
+D_KIND, D_FRAME, D_OFFSET = 0, 1, 2  # DIST_* tag, FRAME_* tag, absolute float offset
+N_DIST_INTS = 3
+#: Float parameters per disturbance kind: cable 3x7 coefficients + moment arm; sinusoid
+#: amplitude, omega, phase; constant value.
+DIST_SIZES = (22, 12, 4)
+
+# -- per-run float block, offsets from ``ints[I_FLOAT_BASE]`` -----------------------------------
+# A model is 16 floats: mass (diag M), linear damping, quadratic damping, restoring g.
+F_PLANT = 0  # the simulated vehicle
+F_NOMINAL = 16  # loop.nominal (for tau_L)
+F_CTRL_MODEL = 32  # the controller's model (M0, N0)
+F_OBS_MODEL = 48  # the observer's model (= controller's for NDO-STDSMC)
+F_GAINS = 64  # gamma1, gamma2, rho1, rho2, rho3, k, K: 7 x 4
+F_OBS_GAIN = 92  # the observer's K (4)
+F_ETA0 = 96
+F_NU0 = 100
+F_DT = 104  # integration step, s
+F_SAMPLE_TIME = 105  # the controller's Ts for the backward difference of v_c, s
+F_LIMITS = 106  # speed (m/s), yaw rate (rad/s), distance (m)
+F_ALLOC = 109  # pinv(B_T) (m x 4), B_T (4 x m), lower (m), upper (m): 10 m floats
+N_FIXED_FLOATS = F_ALLOC
+G_GAMMA1, G_GAMMA2, G_RHO1, G_RHO2, G_RHO3, G_K, G_KOBS = 0, 4, 8, 12, 16, 20, 24
+
+# -- metrics accumulators, one row of ``metrics`` (m_max = (width - 16) // 3) ------------------
+M_SUM_E = 0  # Σ e_k (4)
+M_SUM_E2 = 4  # Σ e_k² (4)
+M_MAX_E = 8  # max |e_k| (4)
+M_OBS_E2 = 12  # Σ (tau_hat_L - tau_L)² (4)
+M_THRUSTERS = 16  # then TV (m_max), saturated counts (m_max), Σ |u| (m_max)
+
+# -- logged series, columns of ``series[run]`` (m_max = (width - 40) // 3) ---------------------
+S_ETA, S_NU, S_ETA_D, S_ETA_D_DOT, S_ERROR = 0, 4, 8, 12, 16
+S_TAU_C, S_TAU_T, S_TAU_D, S_TAU_L, S_TAU_HAT = 20, 24, 28, 32, 36
+S_THRUSTERS = 40  # then u_cmd (m_max), u (m_max), saturated as 0/1 (m_max)
+
+TWO_PI = 2.0 * np.pi
+
+
+# -- small helpers ------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy")
+def sign(x):
+    """``numpy.sign`` of a float: -1, 0 or 1 (SPEC §1: sign(0) = 0)."""
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    return 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def signed_sqrt(x):
+    """``sqrt(|x|) sign(x)`` as :func:`rovtrack.control.sliding.signed_sqrt`."""
+    return math.sqrt(abs(x)) * sign(x)
+
+
+@njit(cache=True, error_model="numpy")
+def wrap(a):
+    """``(a + pi) mod 2 pi - pi`` (SPEC §1), the floor-modulo of :func:`numpy.mod`."""
+    return (a + np.pi) % TWO_PI - np.pi
+
+
+@njit(cache=True, error_model="numpy")
+def nonlinear_terms(model, nu, out):
+    """``N(nu) = C(nu) nu + D(nu) nu + g`` (SPEC §2) into ``out``, as ``vehicle.dynamics``.
+
+    ``model`` is a 16-float model block (mass, linear and quadratic damping, restoring).
+    """
+    m11 = model[0]
+    m22 = model[1]
+    u, v, r = nu[0], nu[1], nu[3]
+    c0 = -m22 * v * r
+    c1 = m11 * u * r
+    c3 = (m22 - m11) * u * v
+    out[0] = (c0 + -(model[4] + model[8] * abs(nu[0])) * nu[0]) + model[12]
+    out[1] = (c1 + -(model[5] + model[9] * abs(nu[1])) * nu[1]) + model[13]
+    out[2] = (0.0 + -(model[6] + model[10] * abs(nu[2])) * nu[2]) + model[14]
+    out[3] = (c3 + -(model[7] + model[11] * abs(nu[3])) * nu[3]) + model[15]
+
+
+# -- disturbances -------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy")
+def _rotate_into_body(c, s, f):
+    """``J(psi)^T f`` in place, with ``c, s = cos psi, sin psi`` (``disturbance.inertial_to_body``)."""
+    f0, f1 = f[0], f[1]
+    f[0] = c * f0 + s * f1
+    f[1] = -s * f0 + c * f1
+
+
+@njit(cache=True, error_model="numpy")
+def disturbance(dists, d0, nd, floats, t, eta, c, s, part, out):
+    """Sum of the run's disturbances at ``(t, eta)`` into ``out`` (SumOfDisturbances order).
+
+    ``c, s`` are ``cos, sin`` of ``eta[3]``; ``part`` is a 4-float scratch array.
+    """
+    out[0] = 0.0
+    out[1] = 0.0
+    out[2] = 0.0
+    out[3] = 0.0
+    for q in range(d0, d0 + nd):
+        kind = dists[q, D_KIND]
+        o = dists[q, D_OFFSET]
+        if kind == DIST_CABLE:
+            X, Y, Z = eta[0], eta[1], eta[2]
+            XX, YY, ZZ = X * X, Y * Y, Z * Z
+            for row in range(3):
+                a = o + 7 * row
+                f = floats[a] * 1.0
+                f = f + floats[a + 1] * X
+                f = f + floats[a + 2] * Y
+                f = f + floats[a + 3] * Z
+                f = f + floats[a + 4] * XX
+                f = f + floats[a + 5] * YY
+                f = f + floats[a + 6] * ZZ
+                part[row] = f
+            part[3] = floats[o + 21] * (part[0] + part[1] + part[2])
+        elif kind == DIST_SINUSOID:
+            for i in range(4):
+                part[i] = floats[o + i] * math.sin(floats[o + 4 + i] * t + floats[o + 8 + i])
+        else:
+            for i in range(4):
+                part[i] = floats[o + i]
+        if dists[q, D_FRAME] == FRAME_INERTIAL:
+            _rotate_into_body(c, s, part)
+        for i in range(4):
+            out[i] = out[i] + part[i]
+
+
+# -- trajectories -------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy")
+def _segment(times, nk, t):
+    """``searchsorted(times, t, side="right") - 1``: -1 before the first knot."""
+    i = -1
+    for j in range(nk):
+        if times[j] <= t:
+            i = j
+        else:
+            break
+    return i
+
+
+@njit(cache=True, error_model="numpy")
+def trajectory(kind, floats, o, nk, t, eta_d, rate):
+    """``eta_d(t), eta_d_dot(t)`` into ``eta_d, rate`` (``reference.py``, SPEC §3).
+
+    The block at ``o`` holds knot times (nk), poses (nk x 4) and, for paper-a, the nk - 1
+    headings of the legs.
+    """
+    times = floats[o : o + nk]
+    p = o + nk
+    i = _segment(times, nk, t)
+    if i < 0 or i >= nk - 1:
+        last = 0 if i < 0 else nk - 1
+        for c in range(4):
+            eta_d[c] = floats[p + 4 * last + c]
+            rate[c] = 0.0
+    else:
+        span = times[i + 1] - times[i]
+        for c in range(4):
+            slope = (floats[p + 4 * (i + 1) + c] - floats[p + 4 * i + c]) / span
+            eta_d[c] = floats[p + 4 * i + c] + slope * (t - times[i])
+            rate[c] = slope
+    if kind == TRAJ_PAPER_A:
+        x, y = eta_d[0], eta_d[1]
+        xd, yd = rate[0], rate[1]
+        k = 0.1 * math.pi
+        eta_d[2] = 5.0 - 4.0 * math.cos(k * y) + 5.0 * math.sin(k * x)
+        rate[2] = 4.0 * k * math.sin(k * y) * yd + 5.0 * k * math.cos(k * x) * xd
+        n_psi = nk - 1
+        j = min(max(i, 0), n_psi - 1)
+        eta_d[3] = floats[p + 4 * nk + j]
+        rate[3] = 0.0
+    elif kind == TRAJ_PAPER_B:
+        k = 0.1 * math.pi
+        eta_d[2] = 10.0
+        rate[2] = 0.0
+        if 50.0 <= t < 100.0:
+            eta_d[2] = 10.0 + 2.0 * math.sin(k * eta_d[1])
+            rate[2] = 2.0 * k * math.cos(k * eta_d[1]) * rate[1]
+        eta_d[3] = math.pi if t >= 100.0 else 0.0
+        rate[3] = 0.0
+
+
+# -- plant --------------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy")
+def state_derivative(
+    plant, dists, d0, nd, floats, t, eta, nu, thrust, tau_d, n_of_nu, part, eta_dot, nu_dot
+):
+    """(2) at ``(t, eta, nu)``: ``eta_dot = J(psi) nu``, ``nu_dot = (tau_T + tau_d - N) / M``.
+
+    Also leaves the disturbance it used in ``tau_d`` (``vehicle.dynamics.state_derivative``).
+    """
+    c = math.cos(eta[3])
+    s = math.sin(eta[3])
+    eta_dot[0] = c * nu[0] - s * nu[1]
+    eta_dot[1] = s * nu[0] + c * nu[1]
+    eta_dot[2] = nu[2]
+    eta_dot[3] = nu[3]
+    disturbance(dists, d0, nd, floats, t, eta, c, s, part, tau_d)
+    nonlinear_terms(plant, nu, n_of_nu)
+    for i in range(4):
+        nu_dot[i] = ((thrust[i] + tau_d[i]) - n_of_nu[i]) / plant[i]
+
+
+# -- one run ------------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy")
+def diverged(eta, nu, floats, base):
+    """True when the state leaves the limits (``DivergenceLimits.check``'s tests, in its order)."""
+    for i in range(4):
+        if not (math.isfinite(eta[i]) and math.isfinite(nu[i])):
+            return True
+    lim = base + F_LIMITS
+    if max(abs(nu[0]), abs(nu[1]), abs(nu[2])) > floats[lim]:
+        return True
+    if abs(nu[3]) > floats[lim + 1]:
+        return True
+    return max(abs(eta[0]), abs(eta[1]), abs(eta[2])) > floats[lim + 2]
+
+
+@njit(cache=True, error_model="numpy")
+def run_one(header, dists, floats, log_every, series, metrics, final):
+    """Simulate one closed loop (SPEC §5); return ``(status, step)``.
+
+    Parameters
+    ----------
+    header : the run's row of ``ints`` (``I_*`` columns).
+    dists, floats : the batch's disturbance rows and float blocks.
+    log_every : log every k-th step into ``series`` (0: log nothing).
+    series : (n_log, 40 + 3 m_max) logged rows (``S_*`` columns).
+    metrics : (16 + 3 m_max,) accumulators (``M_*`` columns), written here.
+    final : (8,) the last state ``[eta, nu]`` (the diverged one on divergence).
+
+    Returns
+    -------
+    status : ``STATUS_OK`` or ``STATUS_DIVERGED``.
+    step : the step k after whose plant step the state left the limits (-1 when ok).
+    """
+    ctrl = header[I_CTRL]
+    m = header[I_THRUSTERS]
+    n = header[I_STEPS]
+    nk = header[I_KNOTS]
+    d0 = header[I_DIST_START]
+    nd = header[I_DIST_COUNT]
+    b = header[I_FLOAT_BASE]
+    traj_kind = header[I_TRAJ]
+    traj_off = header[I_TRAJ_OFFSET]
+    m_max = (metrics.shape[0] - M_THRUSTERS) // 3
+    s_max = (series.shape[1] - S_THRUSTERS) // 3
+
+    plant = floats[b + F_PLANT : b + F_PLANT + 16]
+    nominal = floats[b + F_NOMINAL : b + F_NOMINAL + 16]
+    cmodel = floats[b + F_CTRL_MODEL : b + F_CTRL_MODEL + 16]
+    omodel = floats[b + F_OBS_MODEL : b + F_OBS_MODEL + 16]
+    g = floats[b + F_GAINS : b + F_GAINS + 28]
+    kobs = floats[b + F_OBS_GAIN : b + F_OBS_GAIN + 4]
+    dt = floats[b + F_DT]
+    ts = floats[b + F_SAMPLE_TIME]
+    pinv = floats[b + F_ALLOC : b + F_ALLOC + 4 * m]
+    bmat = floats[b + F_ALLOC + 4 * m : b + F_ALLOC + 8 * m]
+    lower = floats[b + F_ALLOC + 8 * m : b + F_ALLOC + 9 * m]
+    upper = floats[b + F_ALLOC + 9 * m : b + F_ALLOC + 10 * m]
+    has_observer = ctrl == CTRL_NDO_STDSMC
+
+    eta = floats[b + F_ETA0 : b + F_ETA0 + 4].copy()
+    nu = floats[b + F_NU0 : b + F_NU0 + 4].copy()
+    eta_d, eta_d_dot, eta_e = np.zeros(4), np.zeros(4), np.zeros(4)
+    v_c, v_c_prev, v_e, s_n = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
+    tau_c, tau_t, tau_d, tau_l, est = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
+    int_eta_e, int_v_e, int_sign = np.zeros(4), np.zeros(4), np.zeros(4)
+    n_c, n_o, n_n, n_p, part = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
+    k1e, k1n, k2e, k2n = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
+    k3e, k3n, k4e, k4n = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
+    se, sn, td_stage, rate = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
+    u_cmd, u, u_prev = np.zeros(m), np.zeros(m), np.zeros(m)
+    sat = np.zeros(m, dtype=np.bool_)
+    obs = np.zeros(4)  # the observer state S
+    if has_observer:  # reset: S(0) = -K M0 nu0 (observer.py)
+        for i in range(4):
+            obs[i] = -kobs[i] * omodel[i] * nu[i]
+    for i in range(metrics.shape[0]):
+        metrics[i] = 0.0
+    for i in range(4):
+        metrics[M_MAX_E + i] = -1.0
+
+    h = 0.5 * dt
+    for k in range(n):
+        t = k * dt
+        # 1. reference
+        trajectory(traj_kind, floats, traj_off, nk, t, eta_d, eta_d_dot)
+        # 2. controller command (control/sliding.py, DoubleLoopSlidingMode.command)
+        for i in range(4):
+            eta_e[i] = eta_d[i] - eta[i]
+        eta_e[3] = wrap(eta_e[3])
+        c = math.cos(eta[3])
+        s = math.sin(eta[3])
+        for i in range(4):
+            s_w = eta_e[i] + g[G_GAMMA1 + i] * int_eta_e[i]
+            if ctrl == CTRL_DSMC:  # linear_reference
+                rate[i] = eta_d_dot[i] + g[G_GAMMA1 + i] * eta_e[i] + g[G_RHO1 + i] * s_w
+            else:  # super_twisting_reference (21)
+                rate[i] = (
+                    eta_d_dot[i]
+                    + g[G_GAMMA1 + i] * eta_e[i]
+                    + g[G_RHO1 + i] * signed_sqrt(s_w)
+                    + g[G_K + i] * s_w
+                )
+        # v_c = J(psi)^-1 rate (vehicle.dynamics.inertial_to_body)
+        v_c[0] = c * rate[0] + s * rate[1]
+        v_c[1] = -s * rate[0] + c * rate[1]
+        v_c[2] = rate[2]
+        v_c[3] = rate[3]
+        nonlinear_terms(cmodel, nu, n_c)
+        if has_observer:
+            for i in range(4):
+                est[i] = obs[i] + kobs[i] * omodel[i] * nu[i]
+        for i in range(4):
+            v_c_dot = 0.0 if k == 0 else (v_c[i] - v_c_prev[i]) / ts
+            v_e[i] = v_c[i] - nu[i]
+            s_n[i] = v_e[i] + g[G_GAMMA2 + i] * int_v_e[i]
+            if ctrl == CTRL_DSMC:
+                reach = g[G_RHO3 + i] * sign(s_n[i])
+            else:  # (33)
+                reach = g[G_RHO2 + i] * signed_sqrt(s_n[i]) + g[G_RHO3 + i] * int_sign[i]
+            tau_c[i] = n_c[i] + cmodel[i] * (v_c_dot + g[G_GAMMA2 + i] * v_e[i] + reach)
+            if has_observer:
+                tau_c[i] = tau_c[i] - est[i]
+        # 3. allocation: u = clip(pinv(B_T) tau_c), tau_T = B_T u (thrusters.py)
+        for j in range(m):
+            a = pinv[4 * j] * tau_c[0]
+            for i in range(1, 4):
+                a = a + pinv[4 * j + i] * tau_c[i]
+            u_cmd[j] = a
+            a = a if a >= lower[j] else lower[j]
+            a = a if a <= upper[j] else upper[j]
+            u[j] = a
+            sat[j] = (a <= lower[j]) or (a >= upper[j])
+        for i in range(4):
+            a = bmat[i * m] * u[0]
+            for j in range(1, m):
+                a = a + bmat[i * m + j] * u[j]
+            tau_t[i] = a
+        # first RK4 stage: also the logged tau_d and the nu_dot of tau_L (same inputs)
+        state_derivative(
+            plant, dists, d0, nd, floats, t, eta, nu, tau_t, tau_d, n_p, part, k1e, k1n
+        )
+        nonlinear_terms(nominal, nu, n_n)
+        for i in range(4):
+            tau_l[i] = nominal[i] * k1n[i] + n_n[i] - tau_t[i]
+
+        # log (before the plant step) and metrics
+        if log_every > 0 and k % log_every == 0:
+            row = series[k // log_every]
+            for i in range(4):
+                row[S_ETA + i] = eta[i]
+                row[S_NU + i] = nu[i]
+                row[S_ETA_D + i] = eta_d[i]
+                row[S_ETA_D_DOT + i] = eta_d_dot[i]
+                row[S_ERROR + i] = eta_e[i]
+                row[S_TAU_C + i] = tau_c[i]
+                row[S_TAU_T + i] = tau_t[i]
+                row[S_TAU_D + i] = tau_d[i]
+                row[S_TAU_L + i] = tau_l[i]
+                row[S_TAU_HAT + i] = est[i]
+            for j in range(m):
+                row[S_THRUSTERS + j] = u_cmd[j]
+                row[S_THRUSTERS + s_max + j] = u[j]
+                row[S_THRUSTERS + 2 * s_max + j] = 1.0 if sat[j] else 0.0
+        for i in range(4):
+            e = eta_e[i]
+            metrics[M_SUM_E + i] += e
+            metrics[M_SUM_E2 + i] += e * e
+            metrics[M_MAX_E + i] = max(metrics[M_MAX_E + i], abs(e))
+            if has_observer:
+                d = est[i] - tau_l[i]
+                metrics[M_OBS_E2 + i] += d * d
+        for j in range(m):
+            if k > 0:
+                metrics[M_THRUSTERS + j] += abs(u[j] - u_prev[j])
+            if sat[j]:
+                metrics[M_THRUSTERS + m_max + j] += 1.0
+            metrics[M_THRUSTERS + 2 * m_max + j] += abs(u[j])
+            u_prev[j] = u[j]
+
+        # 4. observer (observer.py, step): S += dt (-K tau_hat + K (N0(nu) - tau_T))
+        if has_observer:
+            nonlinear_terms(omodel, nu, n_o)
+            for i in range(4):
+                th = obs[i] + kobs[i] * omodel[i] * nu[i]
+                s_dot = -kobs[i] * th + kobs[i] * (n_o[i] - tau_t[i])
+                obs[i] = obs[i] + dt * s_dot
+        # 5. controller integrals (DoubleLoopSlidingMode.update)
+        for i in range(4):
+            int_eta_e[i] = int_eta_e[i] + dt * eta_e[i]
+            int_v_e[i] = int_v_e[i] + dt * v_e[i]
+            int_sign[i] = int_sign[i] + dt * sign(s_n[i])
+            v_c_prev[i] = v_c[i]
+        # 6. plant: classic RK4, tau_T held (vehicle/dynamics.py, rk4_step)
+        for i in range(4):
+            se[i] = eta[i] + h * k1e[i]
+            sn[i] = nu[i] + h * k1n[i]
+        state_derivative(
+            plant, dists, d0, nd, floats, t + h, se, sn, tau_t, td_stage, n_p, part, k2e, k2n
+        )
+        for i in range(4):
+            se[i] = eta[i] + h * k2e[i]
+            sn[i] = nu[i] + h * k2n[i]
+        state_derivative(
+            plant, dists, d0, nd, floats, t + h, se, sn, tau_t, td_stage, n_p, part, k3e, k3n
+        )
+        for i in range(4):
+            se[i] = eta[i] + dt * k3e[i]
+            sn[i] = nu[i] + dt * k3n[i]
+        state_derivative(
+            plant, dists, d0, nd, floats, t + dt, se, sn, tau_t, td_stage, n_p, part, k4e, k4n
+        )
+        for i in range(4):
+            eta[i] = eta[i] + (dt / 6.0) * (k1e[i] + 2.0 * k2e[i] + 2.0 * k3e[i] + k4e[i])
+            nu[i] = nu[i] + (dt / 6.0) * (k1n[i] + 2.0 * k2n[i] + 2.0 * k3n[i] + k4n[i])
+        if diverged(eta, nu, floats, b):
+            for i in range(4):
+                final[i] = eta[i]
+                final[4 + i] = nu[i]
+            return STATUS_DIVERGED, k
+    for i in range(4):
+        final[i] = eta[i]
+        final[4 + i] = nu[i]
+    return STATUS_OK, -1
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def run_batch(ints, dists, floats, log_every, series, metrics, status, step, final):
+    """Run every row of ``ints`` (one closed loop each), spread over numba's threads.
+
+    Each run is :func:`run_one` on its own slices, so a run in a batch computes exactly what it
+    computes alone. Outputs (``series``, ``metrics``, ``status``, ``step``, ``final``) have one
+    leading row per run; ``series`` may have zero rows per run when ``log_every`` is 0.
+    """
+    for r in prange(ints.shape[0]):
+        st, k = run_one(ints[r], dists, floats, log_every, series[r], metrics[r], final[r])
+        status[r] = st
+        step[r] = k
