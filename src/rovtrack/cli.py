@@ -166,6 +166,10 @@ def reproduce(
     ] = Path("results/paper"),
     engine: EngineOpt = None,
     timeseries_format: FormatOpt = "parquet",
+    report: Annotated[
+        bool,
+        typer.Option("--report/--no-report", help="Draw DIR/figures and DIR/report.html."),
+    ] = True,
 ) -> None:
     """Run the paper's comparison (scenarios A and B x DSMC, STDSMC, NDO-STDSMC).
 
@@ -198,6 +202,12 @@ def reproduce(
     for line in DIFFERENCES:
         out.print(f"  - {line}", highlight=False)
     out.print(f"metrics: {out_dir / 'metrics.json'}")
+    if report:
+        from .report.commands import reproduction_figures
+
+        with _errors():
+            page = reproduction_figures(out_dir, err)
+        out.print(f"figures: {out_dir / 'figures'}\nreport: {page}", highlight=False)
 
 
 @app.command()
@@ -225,6 +235,10 @@ def scenarios() -> None:
 from .montecarlo.commands import register as _register_montecarlo  # noqa: E402
 
 _register_montecarlo(app)
+
+from .report.commands import register as _register_report  # noqa: E402
+
+_register_report(app)
 
 
 def main() -> None:

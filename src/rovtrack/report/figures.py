@@ -454,7 +454,7 @@ def rmse_comparison_figure(
             ax.bar(x - 0.2, p, 0.38, color="white", edgecolor=colors, hatch="///", lw=1.2)
             ax.bar(x + 0.2, o, 0.38, color=colors)
             ax.set_xticks(x, [style.controller_name(k) for k in kinds], fontsize=8)
-            ax.set_title(f"RMSE {axis}")
+            ax.set_title("RMSE " + ("ψ" if axis == "psi" else axis))
             ax.set_ylabel("[rad]" if axis == "psi" else "[m]")
             ax.grid(axis="x", visible=False)
         fig.legend(

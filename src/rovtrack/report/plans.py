@@ -163,7 +163,7 @@ def scenario_figure_jobs(
                 _CAPTIONS[label]["observer"],
                 lambda: figures.disturbance_figure(
                     tr,
-                    f"{fig('observer')} — scenario {label}: lumped disturbance τ_L and the "
+                    f"{fig('observer')} — scenario {label}: lumped disturbance $\\tau_L$ and the "
                     f"NDO estimate ({tr.label})",
                 ),
             )

@@ -1,0 +1,185 @@
+"""The ``rovtrack plot``, ``compare`` and ``report`` commands, and the figure step of
+``rovtrack reproduce``.
+
+Exit statuses follow :mod:`rovtrack.cli`: 0 success, 2 bad input (a directory that is not a
+run, wrong options), 1 any other error.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from ..errors import RovtrackError
+from ..storage import RunDirectoryError
+
+EXIT_BAD_INPUT = 2
+
+VectorOpt = Annotated[
+    str,
+    typer.Option("--vector", help="Vector format written beside each PNG: pdf or svg."),
+]
+
+
+def _fail(console: Console, message: str, code: int) -> typer.Exit:
+    console.print(f"rovtrack: error: {message}", markup=False, highlight=False, soft_wrap=True)
+    return typer.Exit(code)
+
+
+def _check_vector(console: Console, vector: str) -> None:
+    from .render import VECTOR_FORMATS
+
+    if vector not in VECTOR_FORMATS:
+        raise _fail(console, f"--vector: unknown value {vector!r} (expected one of: "
+                    f"{', '.join(VECTOR_FORMATS)})", EXIT_BAD_INPUT)
+
+
+def _progress(console: Console) -> Progress:
+    return Progress(
+        TextColumn("[progress.description]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=console,
+        transient=False,
+    )
+
+
+def _draw(console: Console, jobs_total: int, what: str, write):
+    """Run ``write(on_figure)`` under a progress bar of ``jobs_total`` figures."""
+    with _progress(console) as progress:
+        task = progress.add_task(what, total=jobs_total)
+
+        def on_figure(fig) -> None:
+            progress.update(task, advance=1, description=f"{what}: {fig.stem}")
+
+        result = write(on_figure)
+        progress.update(task, description=f"{what}: done")
+    return result
+
+
+def _not_a_run_hint(path: Path) -> str:
+    if (Path(path) / "runs").is_dir():
+        return " (it looks like a `rovtrack reproduce` output: use `rovtrack report` on it)"
+    return ""
+
+
+def reproduction_figures(out_dir: Path, err: Console, vector: str = "pdf") -> Path:
+    """Draw ``out_dir/figures`` and ``out_dir/report.html`` with a progress bar on ``err``.
+
+    Used by ``rovtrack reproduce`` after its runs and by ``rovtrack report``.
+
+    Returns
+    -------
+    Path
+        The report file.
+    """
+    from .build import plan_reproduction, write_reproduction_report
+
+    plan = plan_reproduction(out_dir)
+    return _draw(
+        err, len(plan.jobs), "drawing figures",
+        lambda cb: write_reproduction_report(plan, out_dir, vector, cb),
+    )
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``plot``, ``compare`` and ``report`` to the ``rovtrack`` app."""
+    out = Console()
+    err = Console(stderr=True)
+
+    @app.command()
+    def plot(
+        run_dir: Annotated[
+            Path, typer.Argument(help="A run directory written by `rovtrack run`.",
+                                 show_default=False)
+        ],
+        out_dir: Annotated[
+            Path | None,
+            typer.Option("--out", help="Output directory. Default: RUN_DIR/figures."),
+        ] = None,
+        vector: VectorOpt = "pdf",
+    ) -> None:
+        """Draw one run's figures (paths, errors, observer, thrusters, chattering)."""
+        from .build import plan_runs, write_run_figures
+
+        _check_vector(err, vector)
+        try:
+            plan = plan_runs([run_dir])
+        except RunDirectoryError as exc:
+            raise _fail(err, f"{exc}{_not_a_run_hint(run_dir)}", EXIT_BAD_INPUT) from None
+        target = out_dir or Path(run_dir) / "figures"
+        try:
+            figs = _draw(err, len(plan.jobs), "drawing figures",
+                         lambda cb: write_run_figures(plan, target, vector, cb))
+        except RovtrackError as exc:
+            raise _fail(err, str(exc), 1) from None
+        out.print(f"{len(figs)} figures ({len(figs) * 2} files) -> {target}", highlight=False)
+
+    @app.command()
+    def compare(
+        run_dirs: Annotated[
+            list[Path],
+            typer.Argument(help="Run directories to overlay (e.g. three controllers on one "
+                           "scenario).", show_default=False),
+        ],
+        out_dir: Annotated[
+            Path | None,
+            typer.Option("--out", help="Output directory. Default: results/compare/<runs>."),
+        ] = None,
+        label: Annotated[
+            list[str] | None,
+            typer.Option("--label", help="Legend label of each run, in order (repeat the "
+                         "option once per run). Default: the controller name."),
+        ] = None,
+        vector: VectorOpt = "pdf",
+    ) -> None:
+        """Overlay several runs: the same figures, a metrics table, metrics.csv, compare.html."""
+        from rich.table import Table
+
+        from .build import comparison_metrics, default_compare_dir, plan_runs, write_comparison
+
+        _check_vector(err, vector)
+        try:
+            plan = plan_runs(run_dirs, label or None)
+        except RunDirectoryError as exc:
+            bad = next((d for d in run_dirs if str(d) in str(exc)), run_dirs[0])
+            raise _fail(err, f"{exc}{_not_a_run_hint(bad)}", EXIT_BAD_INPUT) from None
+        except ValueError as exc:
+            raise _fail(err, str(exc), EXIT_BAD_INPUT) from None
+        target = out_dir or default_compare_dir(run_dirs)
+        try:
+            page = _draw(err, len(plan.jobs), "drawing figures",
+                         lambda cb: write_comparison(plan, target, vector, cb))
+        except RovtrackError as exc:
+            raise _fail(err, str(exc), 1) from None
+        header, rows = comparison_metrics(plan)
+        table = Table(title="compared runs", title_justify="left")
+        for i, h in enumerate(header):
+            table.add_column(h, justify="left" if i < 3 else "right")
+        for row in rows:
+            table.add_row(*row)
+        out.print(table)
+        out.print(f"report: {page}", highlight=False)
+
+    @app.command()
+    def report(
+        out_dir: Annotated[
+            Path, typer.Argument(help="A directory written by `rovtrack reproduce`.",
+                                 show_default=False)
+        ],
+        vector: VectorOpt = "pdf",
+    ) -> None:
+        """Redraw DIR/figures and DIR/report.html of a finished `rovtrack reproduce`."""
+        _check_vector(err, vector)
+        try:
+            page = reproduction_figures(out_dir, err, vector)
+        except RunDirectoryError as exc:
+            raise _fail(err, str(exc), EXIT_BAD_INPUT) from None
+        except RovtrackError as exc:
+            raise _fail(err, str(exc), 1) from None
+        out.print(f"report: {page}", highlight=False)
