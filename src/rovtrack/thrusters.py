@@ -112,4 +112,5 @@ class PseudoInverseClipAllocator:
         commanded = ordered_matvec(self._pinv, tau_c)
         applied = np.clip(commanded, self.config.lower, self.config.upper)
         saturated = (applied <= self.config.lower) | (applied >= self.config.upper)
-        return Allocation(commanded, applied, ordered_matvec(self.config.matrix, applied), saturated)
+        tau = ordered_matvec(self.config.matrix, applied)
+        return Allocation(commanded, applied, tau, saturated)

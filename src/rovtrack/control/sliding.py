@@ -45,7 +45,10 @@ def linear_reference(
     eta_d_dot: np.ndarray,
     gains: SlidingModeGains,
 ) -> np.ndarray:
-    """DSMC's ``v_c`` (reaching law of its ref. [11], Remark 1): ``J^-1(eta_d_dot + G1 eta_e + rho1 S_w)``."""
+    """DSMC's ``v_c`` (reaching law of its ref. [11], Remark 1).
+
+    ``v_c = J^-1 (eta_d_dot + Gamma1 eta_e + rho1 S_w)``.
+    """
     return inertial_to_body(psi, eta_d_dot + gains.gamma1 * eta_e + gains.rho1 * s_w)
 
 

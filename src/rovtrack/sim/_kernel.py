@@ -85,7 +85,7 @@ TWO_PI = 2.0 * np.pi
 
 
 # -- small helpers ------------------------------------------------------------------------------
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def sign(x):
     """``numpy.sign`` of a float: -1, 0 or 1 (SPEC §1: sign(0) = 0)."""
     if x > 0.0:
@@ -95,19 +95,19 @@ def sign(x):
     return 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def signed_sqrt(x):
     """``sqrt(|x|) sign(x)`` as :func:`rovtrack.control.sliding.signed_sqrt`."""
     return math.sqrt(abs(x)) * sign(x)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def wrap(a):
     """``(a + pi) mod 2 pi - pi`` (SPEC §1), the floor-modulo of :func:`numpy.mod`."""
     return (a + np.pi) % TWO_PI - np.pi
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def nonlinear_terms(model, nu, out):
     """``N(nu) = C(nu) nu + D(nu) nu + g`` (SPEC §2) into ``out``, as ``vehicle.dynamics``.
 
@@ -126,19 +126,21 @@ def nonlinear_terms(model, nu, out):
 
 
 # -- disturbances -------------------------------------------------------------------------------
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _rotate_into_body(c, s, f):
-    """``J(psi)^T f`` in place, with ``c, s = cos psi, sin psi`` (``disturbance.inertial_to_body``)."""
+    """``J(psi)^T f`` in place, ``c, s = cos psi, sin psi`` (``disturbance.inertial_to_body``)."""
     f0, f1 = f[0], f[1]
     f[0] = c * f0 + s * f1
     f[1] = -s * f0 + c * f1
 
 
-@njit(cache=True, error_model="numpy")
-def disturbance(dists, d0, nd, floats, t, eta, c, s, part, out):
+@njit(cache=True, error_model="numpy", inline="always")
+def disturbance(dists, d0, nd, floats, t, eta, c, s, part, memo, out):
     """Sum of the run's disturbances at ``(t, eta)`` into ``out`` (SumOfDisturbances order).
 
-    ``c, s`` are ``cos, sin`` of ``eta[3]``; ``part`` is a 4-float scratch array.
+    ``c, s`` are ``cos, sin`` of ``eta[3]``; ``part`` is a 4-float scratch array. ``memo`` (nd, 5)
+    keeps each sinusoid's last ``[t, f]`` (before any rotation): RK4 stages 2 and 3 share their
+    time, and the same inputs give the same bits, so the sines are not evaluated twice.
     """
     out[0] = 0.0
     out[1] = 0.0
@@ -162,8 +164,14 @@ def disturbance(dists, d0, nd, floats, t, eta, c, s, part, out):
                 part[row] = f
             part[3] = floats[o + 21] * (part[0] + part[1] + part[2])
         elif kind == DIST_SINUSOID:
+            slot = memo[q - d0]
+            if slot[0] != t:
+                slot[0] = t
+                for i in range(4):
+                    arg = floats[o + 4 + i] * t + floats[o + 8 + i]
+                    slot[1 + i] = floats[o + i] * math.sin(arg)
             for i in range(4):
-                part[i] = floats[o + i] * math.sin(floats[o + 4 + i] * t + floats[o + 8 + i])
+                part[i] = slot[1 + i]
         else:
             for i in range(4):
                 part[i] = floats[o + i]
@@ -174,7 +182,7 @@ def disturbance(dists, d0, nd, floats, t, eta, c, s, part, out):
 
 
 # -- trajectories -------------------------------------------------------------------------------
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _segment(times, nk, t):
     """``searchsorted(times, t, side="right") - 1``: -1 before the first knot."""
     i = -1
@@ -186,7 +194,7 @@ def _segment(times, nk, t):
     return i
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def trajectory(kind, floats, o, nk, t, eta_d, rate):
     """``eta_d(t), eta_d_dot(t)`` into ``eta_d, rate`` (``reference.py``, SPEC §3).
 
@@ -229,28 +237,28 @@ def trajectory(kind, floats, o, nk, t, eta_d, rate):
 
 
 # -- plant --------------------------------------------------------------------------------------
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def state_derivative(
-    plant, dists, d0, nd, floats, t, eta, nu, thrust, tau_d, n_of_nu, part, eta_dot, nu_dot
-):
+    plant, dists, d0, nd, floats, t, eta, nu, c, s, thrust, tau_d, n_of_nu, part, memo, eta_dot,
+    nu_dot,
+):  # fmt: skip
     """(2) at ``(t, eta, nu)``: ``eta_dot = J(psi) nu``, ``nu_dot = (tau_T + tau_d - N) / M``.
 
-    Also leaves the disturbance it used in ``tau_d`` (``vehicle.dynamics.state_derivative``).
+    ``c, s = cos(eta[3]), sin(eta[3])``. Also leaves the disturbance it used in ``tau_d``
+    (``vehicle.dynamics.state_derivative``).
     """
-    c = math.cos(eta[3])
-    s = math.sin(eta[3])
     eta_dot[0] = c * nu[0] - s * nu[1]
     eta_dot[1] = s * nu[0] + c * nu[1]
     eta_dot[2] = nu[2]
     eta_dot[3] = nu[3]
-    disturbance(dists, d0, nd, floats, t, eta, c, s, part, tau_d)
+    disturbance(dists, d0, nd, floats, t, eta, c, s, part, memo, tau_d)
     nonlinear_terms(plant, nu, n_of_nu)
     for i in range(4):
         nu_dot[i] = ((thrust[i] + tau_d[i]) - n_of_nu[i]) / plant[i]
 
 
 # -- one run ------------------------------------------------------------------------------------
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def diverged(eta, nu, floats, base):
     """True when the state leaves the limits (``DivergenceLimits.check``'s tests, in its order)."""
     for i in range(4):
@@ -312,7 +320,8 @@ def run_one(header, dists, floats, log_every, series, metrics, final):
     nu = floats[b + F_NU0 : b + F_NU0 + 4].copy()
     eta_d, eta_d_dot, eta_e = np.zeros(4), np.zeros(4), np.zeros(4)
     v_c, v_c_prev, v_e, s_n = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
-    tau_c, tau_t, tau_d, tau_l, est = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
+    tau_c, tau_t, tau_d, tau_l = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
+    est = np.zeros(4)
     int_eta_e, int_v_e, int_sign = np.zeros(4), np.zeros(4), np.zeros(4)
     n_c, n_o, n_n, n_p, part = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
     k1e, k1n, k2e, k2n = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
@@ -321,6 +330,7 @@ def run_one(header, dists, floats, log_every, series, metrics, final):
     u_cmd, u, u_prev = np.zeros(m), np.zeros(m), np.zeros(m)
     sat = np.zeros(m, dtype=np.bool_)
     obs = np.zeros(4)  # the observer state S
+    memo = np.full((nd, 5), np.nan)
     if has_observer:  # reset: S(0) = -K M0 nu0 (observer.py)
         for i in range(4):
             obs[i] = -kobs[i] * omodel[i] * nu[i]
@@ -388,7 +398,7 @@ def run_one(header, dists, floats, log_every, series, metrics, final):
             tau_t[i] = a
         # first RK4 stage: also the logged tau_d and the nu_dot of tau_L (same inputs)
         state_derivative(
-            plant, dists, d0, nd, floats, t, eta, nu, tau_t, tau_d, n_p, part, k1e, k1n
+            plant, dists, d0, nd, floats, t, eta, nu, c, s, tau_t, tau_d, n_p, part, memo, k1e, k1n
         )
         nonlinear_terms(nominal, nu, n_n)
         for i in range(4):
@@ -446,20 +456,23 @@ def run_one(header, dists, floats, log_every, series, metrics, final):
             se[i] = eta[i] + h * k1e[i]
             sn[i] = nu[i] + h * k1n[i]
         state_derivative(
-            plant, dists, d0, nd, floats, t + h, se, sn, tau_t, td_stage, n_p, part, k2e, k2n
-        )
+            plant, dists, d0, nd, floats, t + h, se, sn, math.cos(se[3]), math.sin(se[3]), tau_t,
+            td_stage, n_p, part, memo, k2e, k2n,
+        )  # fmt: skip
         for i in range(4):
             se[i] = eta[i] + h * k2e[i]
             sn[i] = nu[i] + h * k2n[i]
         state_derivative(
-            plant, dists, d0, nd, floats, t + h, se, sn, tau_t, td_stage, n_p, part, k3e, k3n
-        )
+            plant, dists, d0, nd, floats, t + h, se, sn, math.cos(se[3]), math.sin(se[3]), tau_t,
+            td_stage, n_p, part, memo, k3e, k3n,
+        )  # fmt: skip
         for i in range(4):
             se[i] = eta[i] + dt * k3e[i]
             sn[i] = nu[i] + dt * k3n[i]
         state_derivative(
-            plant, dists, d0, nd, floats, t + dt, se, sn, tau_t, td_stage, n_p, part, k4e, k4n
-        )
+            plant, dists, d0, nd, floats, t + dt, se, sn, math.cos(se[3]), math.sin(se[3]), tau_t,
+            td_stage, n_p, part, memo, k4e, k4n,
+        )  # fmt: skip
         for i in range(4):
             eta[i] = eta[i] + (dt / 6.0) * (k1e[i] + 2.0 * k2e[i] + 2.0 * k3e[i] + k4e[i])
             nu[i] = nu[i] + (dt / 6.0) * (k1n[i] + 2.0 * k2n[i] + 2.0 * k3n[i] + k4n[i])

@@ -33,7 +33,8 @@ def run_loop(loop: ClosedLoop, engine: str | None = None) -> SimResult:
     try:
         runner = ENGINES[name]
     except KeyError:
-        raise ValueError(f"unknown engine {name!r} (expected one of: {', '.join(ENGINES)})") from None
+        choices = ", ".join(ENGINES)
+        raise ValueError(f"unknown engine {name!r} (expected one of: {choices})") from None
     result = runner(loop)
     result.meta["engine"] = name
     return result

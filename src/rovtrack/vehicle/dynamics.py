@@ -66,7 +66,10 @@ def inertial_to_body(psi: float, v: np.ndarray) -> np.ndarray:
 
 
 def coriolis_times_nu(model: VehicleModel, nu: np.ndarray) -> np.ndarray:
-    """``C(nu) nu`` of Table 1, multiplied out (SPEC §2): ``[-m22 v r, m11 u r, 0, (m22-m11) u v]``."""
+    """``C(nu) nu`` of Table 1, multiplied out (SPEC §2).
+
+    ``[-m22 v r, m11 u r, 0, (m22 - m11) u v]``.
+    """
     m11, m22 = model.mass[0], model.mass[1]
     u, v, _, r = nu
     return np.array([-m22 * v * r, m11 * u * r, 0.0, (m22 - m11) * u * v])
@@ -78,7 +81,10 @@ def damping_times_nu(model: VehicleModel, nu: np.ndarray) -> np.ndarray:
 
 
 def nonlinear_terms(model: VehicleModel, nu: np.ndarray) -> np.ndarray:
-    """``N(nu) = C(nu) nu + D(nu) nu + g`` (SPEC §2; the paper's N0 of (10) for the nominal model)."""
+    """``N(nu) = C(nu) nu + D(nu) nu + g`` (SPEC §2).
+
+    For the nominal model this is the paper's ``N0`` of (10).
+    """
     return coriolis_times_nu(model, nu) + damping_times_nu(model, nu) + model.restoring
 
 
