@@ -6,11 +6,12 @@ scenario A depends on the vehicle's position.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+
+from .vehicle.dynamics import cos_sin
 
 #: Order of the 7 polynomial coefficients of one cable force component:
 #: ``f = c0 + cX X + cY Y + cZ Z + cXX X^2 + cYY Y^2 + cZZ Z^2``.
@@ -27,10 +28,11 @@ class Disturbance(Protocol):
 def inertial_to_body(psi: float, f: np.ndarray) -> np.ndarray:
     """Rotate the x-y components of an inertial force into the body frame: ``J(psi)^T f``.
 
-    ``psi`` is the yaw (rad); ``f`` is ``[f_X, f_Y, f_Z, M_psi]`` (N, N, N, N m). ``math.cos`` and
-    ``math.sin`` (the C library's) are used, as in the compiled engine.
+    ``psi`` is the yaw (rad); ``f`` is ``[f_X, f_Y, f_Z, M_psi]`` (N, N, N, N m). The C library's
+    cosine and sine are used (:func:`~rovtrack.vehicle.dynamics.cos_sin`), as in the compiled
+    engine.
     """
-    c, s = math.cos(psi), math.sin(psi)
+    c, s = cos_sin(psi)
     return np.array([c * f[0] + s * f[1], -s * f[0] + c * f[1], f[2], f[3]])
 
 
@@ -103,9 +105,9 @@ class Sinusoid:
 
     def __call__(self, t: float, eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
         arg = self.omega * t + self.phase
-        # math.sin per axis (the C library's sine, as the compiled engine); numpy's vectorized
-        # sine may differ in the last bit on some CPUs.
-        f = self.amplitude * np.array([math.sin(a) for a in arg])
+        # the C library's sine per axis (as the compiled engine); numpy's vectorized sine may
+        # differ in the last bit on some CPUs.
+        f = self.amplitude * np.array([cos_sin(a)[1] for a in arg])
         return inertial_to_body(eta[3], f) if self.frame == "inertial" else f
 
 

@@ -499,3 +499,12 @@ def run_batch(ints, dists, floats, log_every, series, metrics, status, step, fin
         st, k = run_one(ints[r], dists, floats, log_every, series[r], metrics[r], final[r])
         status[r] = st
         step[r] = k
+
+
+@njit(cache=True, error_model="numpy")
+def run_serial(ints, dists, floats, log_every, series, metrics, status, step, final):
+    """:func:`run_batch` on the calling thread (single runs: no thread pool to start)."""
+    for r in range(ints.shape[0]):
+        st, k = run_one(ints[r], dists, floats, log_every, series[r], metrics[r], final[r])
+        status[r] = st
+        step[r] = k

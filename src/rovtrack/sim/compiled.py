@@ -204,7 +204,7 @@ def pack(loops: Sequence[ClosedLoop]) -> PackedRuns:
     return PackedRuns(ints, dists, floats, m_max, loops)
 
 
-def _execute(packed: PackedRuns, log_every: int, n_log: int):
+def _execute(packed: PackedRuns, log_every: int, n_log: int, parallel: bool = True):
     """Run the kernel on ``packed``; return (series, metrics, status, step, final)."""
     runs = len(packed)
     m = packed.thrusters
@@ -213,7 +213,8 @@ def _execute(packed: PackedRuns, log_every: int, n_log: int):
     status = np.zeros(runs, dtype=np.int64)
     step = np.zeros(runs, dtype=np.int64)
     final = np.zeros((runs, 8))
-    K.run_batch(
+    kernel = K.run_batch if parallel and runs > 1 else K.run_serial
+    kernel(
         packed.ints, packed.dists, packed.floats, log_every, series, metrics, status, step, final
     )
     return series, metrics, status, step, final
@@ -240,7 +241,7 @@ def simulate_compiled(loop: ClosedLoop) -> SimResult:
     """
     packed = pack([loop])
     n = loop.steps
-    series, _, status, step, final = _execute(packed, 1, n)
+    series, _, status, step, final = _execute(packed, 1, n, parallel=False)
     if status[0] == K.STATUS_DIVERGED:
         raise _divergence(loop, int(step[0]), final[0])
     rows = series[0]

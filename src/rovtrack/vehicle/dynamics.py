@@ -28,6 +28,17 @@ def rotation_inverse(psi: float) -> np.ndarray:
     return rotation(psi).T
 
 
+def cos_sin(angle: float) -> tuple[float, float]:
+    """``(cos angle, sin angle)`` by the C library, as the compiled engine computes them.
+
+    A non-finite angle gives NaNs (as numpy would) rather than :mod:`math`'s ``ValueError``, so
+    a run whose state blows up still ends in :class:`~rovtrack.errors.SimulationDiverged`.
+    """
+    if not math.isfinite(angle):
+        return math.nan, math.nan
+    return math.cos(angle), math.sin(angle)
+
+
 def body_to_inertial(psi: float, nu: np.ndarray) -> np.ndarray:
     """``J(psi) nu`` of (1), written out in a fixed operation order.
 
@@ -43,7 +54,7 @@ def body_to_inertial(psi: float, nu: np.ndarray) -> np.ndarray:
     -------
     ``[x_dot, y_dot, z_dot, psi_dot]`` (m/s, rad/s), inertial frame.
     """
-    c, s = math.cos(psi), math.sin(psi)
+    c, s = cos_sin(psi)
     return np.array([c * nu[0] - s * nu[1], s * nu[0] + c * nu[1], nu[2], nu[3]])
 
 
@@ -61,7 +72,7 @@ def inertial_to_body(psi: float, v: np.ndarray) -> np.ndarray:
     -------
     The same vector in the body frame (x-y block rotated, z and psi unchanged).
     """
-    c, s = math.cos(psi), math.sin(psi)
+    c, s = cos_sin(psi)
     return np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2], v[3]])
 
 
