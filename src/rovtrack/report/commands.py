@@ -63,7 +63,7 @@ def _draw(console: Console, jobs_total: int, what: str, write):
 
 
 def _not_a_run_hint(path: Path) -> str:
-    if (Path(path) / "runs").is_dir():
+    if any((Path(path) / "runs" / label).is_dir() for label in ("A", "B")):
         return " (it looks like a `rovtrack reproduce` output: use `rovtrack report` on it)"
     return ""
 
@@ -158,11 +158,13 @@ def register(app: typer.Typer) -> None:
         except RovtrackError as exc:
             raise _fail(err, str(exc), 1) from None
         header, rows = comparison_metrics(plan)
-        table = Table(title="compared runs", title_justify="left")
-        for i, h in enumerate(header):
-            table.add_column(h, justify="left" if i < 3 else "right")
+        keep = [0, *range(3, 7), header.index("TV mean [kN]"), header.index("saturated [%]")]
+        table = Table(title="compared runs (all metrics: compare.html, metrics.csv)",
+                      title_justify="left")
+        for i in keep:
+            table.add_column(header[i], justify="left" if i == 0 else "right")
         for row in rows:
-            table.add_row(*row)
+            table.add_row(*(row[i] for i in keep))
         out.print(table)
         out.print(f"report: {page}", highlight=False)
 

@@ -281,7 +281,7 @@ def thrusters_figure(
     names = traces[0].result.meta.get("thrusters") or [f"T{j + 1}" for j in range(m)]
     cols = len(traces)
     with style.context():
-        fig = Figure(figsize=(4.6 * cols + 1.2, 1.45 * m + 1.6), layout="constrained")
+        fig = Figure(figsize=(max(4.6 * cols + 1.2, 9.0), 1.45 * m + 1.6), layout="constrained")
         axes = np.atleast_2d(fig.subplots(m, cols, sharex=True, sharey="row", squeeze=False))
         marks = transitions(traces[0].result)
         for c, tr in enumerate(traces):

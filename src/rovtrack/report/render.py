@@ -84,6 +84,9 @@ def save_figure(fig: Figure, stem: Path, formats: Sequence[str] = ("png", "pdf")
         try:
             with style.context():
                 fig.savefig(tmp, format=fmt, dpi=style.PNG_DPI, metadata=_metadata(fmt))
+                if fig.get_layout_engine() is not None:
+                    # The layout is solved by the first save; keep it for the other formats.
+                    fig.set_layout_engine("none")
             umask = os.umask(0)
             os.umask(umask)
             os.chmod(tmp, 0o666 & ~umask)

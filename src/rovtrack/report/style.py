@@ -81,8 +81,7 @@ RC_PARAMS: dict[str, object] = {
     "axes.spines.top": False,
     "axes.spines.right": False,
     "lines.linewidth": 1.2,
-    "savefig.bbox": "tight",
-    "savefig.pad_inches": 0.1,
+    # No "tight" bbox: constrained layout already fits; tight would draw every figure twice.
     "pdf.fonttype": 42,  # TrueType in PDFs: editable text, accepted by journals
     "svg.fonttype": "none",
     "path.simplify": True,
