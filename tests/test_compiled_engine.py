@@ -91,7 +91,7 @@ def _assert_same_result(python, compiled, rtol=RTOL):
     assert compiled.meta == python.meta
 
 
-def _assert_same_metrics(expected, got, rel=1e-12, path="M"):
+def _assert_same_metrics(expected, got, rel=0.0, path="M"):
     if isinstance(expected, dict):
         assert set(got) == set(expected), path
         for key in expected:
@@ -102,7 +102,7 @@ def _assert_same_metrics(expected, got, rel=1e-12, path="M"):
             _assert_same_metrics(e, g, rel, f"{path}[{i}]")
     elif isinstance(expected, float):
         assert isinstance(got, float), path
-        assert got == pytest.approx(expected, rel=rel, abs=1e-300), path
+        assert got == pytest.approx(expected, rel=rel, abs=0.0), path
     else:
         assert got == expected, path
 
@@ -237,6 +237,7 @@ def test_unknown_component_is_a_clear_error(scenarios):
 
 # -- metrics and batches -----------------------------------------------------------------------
 def test_batch_metrics_equal_compute_metrics(scenarios):
+    """Equal, not close: the kernel sums in numpy's order (the effort in its pairwise tree)."""
     loops = [
         _loop(scenarios, "scenario-a", "dsmc", steps=3000),
         _loop(scenarios, "scenario-b", "stdsmc", steps=3000),
@@ -248,6 +249,7 @@ def test_batch_metrics_equal_compute_metrics(scenarios):
         expected = compute_metrics(simulate(loop))
         expected["diverged"] = False
         _assert_same_metrics(expected, metrics)
+        assert metrics == expected
 
 
 def _varied_loops(scenarios, count=12, steps=1500):

@@ -43,7 +43,14 @@ I_DIST_START = 5  # first row of this run's disturbances in ``dists``
 I_DIST_COUNT = 6  # number of disturbances (summed in order)
 I_FLOAT_BASE = 7  # offset of this run's float block in ``floats``
 I_TRAJ_OFFSET = 8  # absolute offset of the trajectory block in ``floats``
-N_INTS = 9
+I_SUM_PROGRAM = 9  # offset of the pairwise-sum program of the effort in ``programs``
+I_SUM_PROGRAM_LENGTH = 10
+N_INTS = 11
+
+#: A pairwise-sum program: numpy's summation tree of ``np.abs(u).sum()`` over the ``n m``
+#: values in row order, in post order: ``L >= 1`` a leaf summing the next ``L`` values,
+#: ``PW_COMBINE`` "add the two last partial sums" (``compiled.pairwise_program``).
+PW_COMBINE = -1
 
 # -- one row of ``dists`` ---------------------------------------------------------------------
 D_KIND, D_FRAME, D_OFFSET = 0, 1, 2  # DIST_* tag, FRAME_* tag, absolute float offset
@@ -69,12 +76,13 @@ F_ALLOC = 109  # pinv(B_T) (m x 4), B_T (4 x m), lower (m), upper (m): 10 m floa
 N_FIXED_FLOATS = F_ALLOC
 G_GAMMA1, G_GAMMA2, G_RHO1, G_RHO2, G_RHO3, G_K, G_KOBS = 0, 4, 8, 12, 16, 20, 24
 
-# -- metrics accumulators, one row of ``metrics`` (m_max = (width - 16) // 3) ------------------
+# -- metrics accumulators, one row of ``metrics`` (m_max = (width - 17) // 2) ------------------
 M_SUM_E = 0  # Σ e_k (4)
 M_SUM_E2 = 4  # Σ e_k² (4)
 M_MAX_E = 8  # max |e_k| (4)
 M_OBS_E2 = 12  # Σ (tau_hat_L - tau_L)² (4)
-M_THRUSTERS = 16  # then TV (m_max), saturated counts (m_max), Σ |u| (m_max)
+M_EFFORT = 16  # Σ_k Σ_j |u_j[k]| in numpy's pairwise order (np.abs(u).sum())
+M_THRUSTERS = 17  # then TV (m_max), saturated counts (m_max)
 
 # -- logged series, columns of ``series[run]`` (m_max = (width - 40) // 3) ---------------------
 S_ETA, S_NU, S_ETA_D, S_ETA_D_DOT, S_ERROR = 0, 4, 8, 12, 16
@@ -82,6 +90,67 @@ S_TAU_C, S_TAU_T, S_TAU_D, S_TAU_L, S_TAU_HAT = 20, 24, 28, 32, 36
 S_THRUSTERS = 40  # then u_cmd (m_max), u (m_max), saturated as 0/1 (m_max)
 
 TWO_PI = 2.0 * np.pi
+
+
+# -- numpy's pairwise summation, streamed --------------------------------------------------------
+@njit(cache=True, error_model="numpy", inline="always")
+def _lanes(r):
+    """The final combination of numpy's 8 partial sums of a leaf (``pairwise_sum``)."""
+    return ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def pairwise_push(x, st, lanes, stack, program, o, length):
+    """Add ``x`` to a streamed pairwise sum; the same tree and order as ``numpy.sum``.
+
+    ``st`` is the int state ``[program index, leaf length, position in leaf, stack size]``,
+    ``lanes`` holds the leaf's 8 partial sums and its running result at index 8, ``stack`` the
+    finished partial sums. A leaf of ``L < 8`` values is summed left to right; ``8 <= L <= 128``
+    in 8 interleaved lanes combined by :func:`_lanes`, the ``L mod 8`` last values added after.
+    """
+    n_leaf = st[1]
+    p = st[2]
+    if n_leaf < 8:
+        lanes[8] = (0.0 if p == 0 else lanes[8]) + x
+    else:
+        full = n_leaf - n_leaf % 8
+        if p < 8:
+            lanes[p] = x
+        elif p < full:
+            lanes[p % 8] = lanes[p % 8] + x
+        else:
+            if p == full:
+                lanes[8] = _lanes(lanes)
+            lanes[8] = lanes[8] + x
+    p += 1
+    if p < n_leaf:
+        st[2] = p
+        return
+    if n_leaf >= 8 and n_leaf % 8 == 0:
+        lanes[8] = _lanes(lanes)
+    sp = st[3]
+    stack[sp] = lanes[8]
+    sp += 1
+    pi = st[0]
+    while pi < length and program[o + pi] == PW_COMBINE:
+        sp -= 1
+        stack[sp - 1] = stack[sp - 1] + stack[sp]
+        pi += 1
+    if pi < length:
+        st[1] = program[o + pi]
+        pi += 1
+    st[0] = pi
+    st[2] = 0
+    st[3] = sp
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def pairwise_start(st, program, o):
+    """Reset a streamed pairwise sum to the first leaf of its program."""
+    st[0] = 1
+    st[1] = program[o]
+    st[2] = 0
+    st[3] = 0
 
 
 # -- small helpers ------------------------------------------------------------------------------
@@ -273,16 +342,17 @@ def diverged(eta, nu, floats, base):
 
 
 @njit(cache=True, error_model="numpy")
-def run_one(header, dists, floats, log_every, series, metrics, final):
+def run_one(header, dists, floats, programs, log_every, series, metrics, final):
     """Simulate one closed loop (SPEC §5); return ``(status, step)``.
 
     Parameters
     ----------
     header : the run's row of ``ints`` (``I_*`` columns).
     dists, floats : the batch's disturbance rows and float blocks.
+    programs : the batch's pairwise-sum programs (``I_SUM_PROGRAM``).
     log_every : log every k-th step into ``series`` (0: log nothing).
     series : (n_log, 40 + 3 m_max) logged rows (``S_*`` columns).
-    metrics : (16 + 3 m_max,) accumulators (``M_*`` columns), written here.
+    metrics : (17 + 2 m_max,) accumulators (``M_*`` columns), written here.
     final : (8,) the last state ``[eta, nu]`` (the diverged one on divergence).
 
     Returns
@@ -299,7 +369,7 @@ def run_one(header, dists, floats, log_every, series, metrics, final):
     b = header[I_FLOAT_BASE]
     traj_kind = header[I_TRAJ]
     traj_off = header[I_TRAJ_OFFSET]
-    m_max = (metrics.shape[0] - M_THRUSTERS) // 3
+    m_max = (metrics.shape[0] - M_THRUSTERS) // 2
     s_max = (series.shape[1] - S_THRUSTERS) // 3
 
     plant = floats[b + F_PLANT : b + F_PLANT + 16]
@@ -331,6 +401,12 @@ def run_one(header, dists, floats, log_every, series, metrics, final):
     sat = np.zeros(m, dtype=np.bool_)
     obs = np.zeros(4)  # the observer state S
     memo = np.full((nd, 5), np.nan)
+    pw_state = np.zeros(4, dtype=np.int64)
+    pw_lanes = np.zeros(9)
+    pw_stack = np.zeros(64)
+    pw_o = header[I_SUM_PROGRAM]
+    pw_len = header[I_SUM_PROGRAM_LENGTH]
+    pairwise_start(pw_state, programs, pw_o)
     if has_observer:  # reset: S(0) = -K M0 nu0 (observer.py)
         for i in range(4):
             obs[i] = -kobs[i] * omodel[i] * nu[i]
@@ -435,7 +511,7 @@ def run_one(header, dists, floats, log_every, series, metrics, final):
                 metrics[M_THRUSTERS + j] += abs(u[j] - u_prev[j])
             if sat[j]:
                 metrics[M_THRUSTERS + m_max + j] += 1.0
-            metrics[M_THRUSTERS + 2 * m_max + j] += abs(u[j])
+            pairwise_push(abs(u[j]), pw_state, pw_lanes, pw_stack, programs, pw_o, pw_len)
             u_prev[j] = u[j]
 
         # 4. observer (observer.py, step): S += dt (-K tau_hat + K (N0(nu) - tau_T))
@@ -481,6 +557,7 @@ def run_one(header, dists, floats, log_every, series, metrics, final):
                 final[i] = eta[i]
                 final[4 + i] = nu[i]
             return STATUS_DIVERGED, k
+    metrics[M_EFFORT] = pw_stack[0]  # all n m values are in: the root of the tree
     for i in range(4):
         final[i] = eta[i]
         final[4 + i] = nu[i]
@@ -488,7 +565,7 @@ def run_one(header, dists, floats, log_every, series, metrics, final):
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def run_batch(ints, dists, floats, log_every, series, metrics, status, step, final):
+def run_batch(ints, dists, floats, programs, log_every, series, metrics, status, step, final):
     """Run every row of ``ints`` (one closed loop each), spread over numba's threads.
 
     Each run is :func:`run_one` on its own slices, so a run in a batch computes exactly what it
@@ -496,15 +573,19 @@ def run_batch(ints, dists, floats, log_every, series, metrics, status, step, fin
     leading row per run; ``series`` may have zero rows per run when ``log_every`` is 0.
     """
     for r in prange(ints.shape[0]):
-        st, k = run_one(ints[r], dists, floats, log_every, series[r], metrics[r], final[r])
+        st, k = run_one(
+            ints[r], dists, floats, programs, log_every, series[r], metrics[r], final[r]
+        )
         status[r] = st
         step[r] = k
 
 
 @njit(cache=True, error_model="numpy")
-def run_serial(ints, dists, floats, log_every, series, metrics, status, step, final):
+def run_serial(ints, dists, floats, programs, log_every, series, metrics, status, step, final):
     """:func:`run_batch` on the calling thread (single runs: no thread pool to start)."""
     for r in range(ints.shape[0]):
-        st, k = run_one(ints[r], dists, floats, log_every, series[r], metrics[r], final[r])
+        st, k = run_one(
+            ints[r], dists, floats, programs, log_every, series[r], metrics[r], final[r]
+        )
         status[r] = st
         step[r] = k

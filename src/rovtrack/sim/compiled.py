@@ -15,6 +15,7 @@ frame, any number of them summed); the pinv-clip allocator. Anything else raises
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -101,6 +102,34 @@ def _parts(disturbance) -> tuple:
     return (disturbance,)
 
 
+@lru_cache(maxsize=64)
+def pairwise_program(count: int) -> np.ndarray:
+    """numpy's pairwise summation tree over ``count`` contiguous values, as a program.
+
+    ``numpy.sum`` of a contiguous float64 array sums blocks of at most 128 values (8 interleaved
+    lanes) and adds the halves of larger ranges recursively (split at ``n/2`` rounded down to a
+    multiple of 8). The kernel streams the effort ``Σ|u|`` through this tree so that it equals
+    ``np.abs(u).sum()`` bit for bit. Post order: a positive entry is a leaf of that many
+    values, ``_kernel.PW_COMBINE`` adds the two last partial sums.
+    """
+    ops: list[int] = []
+    # iterative post-order of: leaf(n) if n <= 128 else (left, right, combine)
+    pending: list[tuple[int, bool]] = [(count, False)]
+    while pending:
+        n, expanded = pending.pop()
+        if expanded:
+            ops.append(K.PW_COMBINE)
+        elif n <= 128:
+            ops.append(n)
+        else:
+            half = n // 2
+            half -= half % 8
+            pending += [(n, True), (n - half, False), (half, False)]
+    program = np.array(ops, dtype=np.int64)
+    program.setflags(write=False)
+    return program
+
+
 class PackedRuns:
     """Closed loops as the kernel's inputs (layout: :mod:`rovtrack.sim._kernel`).
 
@@ -110,13 +139,15 @@ class PackedRuns:
     dists : (D, 3) int64, the disturbances of all runs.
     floats : (F,) float64, every run's parameter block.
     thrusters : the largest thruster count m_max.
+    programs : (P,) int64, the pairwise-sum programs of the effort (one per distinct n m).
     steps : (R,) int64, steps per run.  dt : (R,) float64, step per run, s.
     """
 
-    def __init__(self, ints, dists, floats, thrusters, loops):
+    def __init__(self, ints, dists, floats, programs, thrusters, loops):
         self.ints = ints
         self.dists = dists
         self.floats = floats
+        self.programs = programs
         self.thrusters = thrusters
         self.loops = loops
         self.steps = ints[:, K.I_STEPS]
@@ -139,6 +170,8 @@ def pack(loops: Sequence[ClosedLoop]) -> PackedRuns:
     ints = np.zeros((len(loops), K.N_INTS), dtype=np.int64)
     pieces: list[np.ndarray] = []
     dist_rows: list[tuple[int, int, int]] = []
+    programs: dict[int, tuple[int, np.ndarray]] = {}  # n m -> (offset, program)
+    program_size = 0
     offset = 0
     m_max = 0
     for r, loop in enumerate(loops):
@@ -187,8 +220,14 @@ def pack(loops: Sequence[ClosedLoop]) -> PackedRuns:
         run += traj_pieces
         cursor = traj_offset + sum(p.size for p in traj_pieces)
         parts = _parts(loop.disturbance)
+        values = loop.steps * m
+        if values not in programs:
+            programs[values] = (program_size, pairwise_program(max(values, 1)))
+            program_size += programs[values][1].size
+        prog_offset, prog = programs[values]
         ints[r] = (
-            tag, traj_tag, m, loop.steps, knots, len(dist_rows), len(parts), offset, traj_offset
+            tag, traj_tag, m, loop.steps, knots, len(dist_rows), len(parts), offset, traj_offset,
+            prog_offset, prog.size,
         )  # fmt: skip
         for part in parts:
             kind, frame, dist_pieces = _disturbance_block(part)
@@ -201,7 +240,8 @@ def pack(loops: Sequence[ClosedLoop]) -> PackedRuns:
     if floats.size != offset:  # a component's arrays did not have the expected sizes
         raise RovtrackError("internal error: packed float block size mismatch")
     dists = np.array(dist_rows, dtype=np.int64).reshape(-1, K.N_DIST_INTS)
-    return PackedRuns(ints, dists, floats, m_max, loops)
+    program = np.concatenate([p for _, p in programs.values()] or [np.zeros(1, np.int64)])
+    return PackedRuns(ints, dists, floats, program, m_max, loops)
 
 
 def _execute(packed: PackedRuns, log_every: int, n_log: int, parallel: bool = True):
@@ -209,14 +249,15 @@ def _execute(packed: PackedRuns, log_every: int, n_log: int, parallel: bool = Tr
     runs = len(packed)
     m = packed.thrusters
     series = np.zeros((runs, n_log, K.S_THRUSTERS + 3 * m))
-    metrics = np.zeros((runs, K.M_THRUSTERS + 3 * m))
+    metrics = np.zeros((runs, K.M_THRUSTERS + 2 * m))
     status = np.zeros(runs, dtype=np.int64)
     step = np.zeros(runs, dtype=np.int64)
     final = np.zeros((runs, 8))
     kernel = K.run_batch if parallel and runs > 1 else K.run_serial
     kernel(
-        packed.ints, packed.dists, packed.floats, log_every, series, metrics, status, step, final
-    )
+        packed.ints, packed.dists, packed.floats, packed.programs, log_every, series, metrics,
+        status, step, final,
+    )  # fmt: skip
     return series, metrics, status, step, final
 
 
@@ -277,7 +318,6 @@ def _metrics_dict(row: np.ndarray, m: int, m_max: int, n: int, dt: float, observ
     base = K.M_THRUSTERS
     tv = row[base : base + m].copy()
     sat = row[base + m_max : base + m_max + m] / n
-    abs_u = row[base + 2 * m_max : base + 2 * m_max + m]
 
     def per_axis(values: np.ndarray) -> dict[str, float]:
         return {a: float(v) for a, v in zip(axes, values, strict=True)}
@@ -296,7 +336,7 @@ def _metrics_dict(row: np.ndarray, m: int, m_max: int, n: int, dt: float, observ
         "observer_rmse": per_axis(np.sqrt(row[K.M_OBS_E2 : K.M_OBS_E2 + 4] / n))
         if observer
         else None,
-        "effort": float(abs_u.sum() * dt),
+        "effort": float(row[K.M_EFFORT] * dt),
         "steps": n,
         "duration": duration,
         "diverged": False,
