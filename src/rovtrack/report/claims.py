@@ -16,6 +16,7 @@ import numpy as np
 from ..sim.result import AXES
 from .figures import window_tv
 from .runset import LoadedRun
+from .style import controller_name
 
 HOLDS = "holds"
 PARTLY = "partly"
@@ -23,6 +24,8 @@ FAILS = "does not hold"
 
 #: "Almost the same" chattering: largest over smallest mean total variation below this.
 SAME_CHATTER_RATIO = 1.25
+#: "Clearly less" chattering: total variation below this fraction of the other controller's.
+LESS_CHATTER = 0.8
 #: "Very accurate" estimate: observer RMSE below this fraction of the RMS of tau_L, per axis.
 ACCURATE_OBSERVER = 0.05
 
@@ -53,8 +56,12 @@ def _axes_where(better: LoadedRun, worse: LoadedRun, strict: bool = True) -> lis
     return [ax for ax in AXES if (a[ax] < b[ax] if strict else a[ax] <= b[ax])]
 
 
+def _axis(ax: str) -> str:
+    return "ψ" if ax == "psi" else ax
+
+
 def _fmt_axes(axes: list[str]) -> str:
-    return ", ".join(axes) if axes else "none"
+    return ", ".join(map(_axis, axes)) if axes else "none"
 
 
 def _observer_claim(label: str, source: str, run: LoadedRun) -> Claim:
@@ -63,7 +70,7 @@ def _observer_claim(label: str, source: str, run: LoadedRun) -> Claim:
     rel = np.sqrt(np.mean(err**2, axis=0)) / np.maximum(np.sqrt(np.mean(r.tau_L**2, axis=0)),
                                                         1e-12)
     ok = [ax for ax, v in zip(AXES, rel, strict=True) if v < ACCURATE_OBSERVER]
-    detail = ", ".join(f"{ax} {100 * v:.1f} %" for ax, v in zip(AXES, rel, strict=True))
+    detail = ", ".join(f"{_axis(ax)} {100 * v:.1f} %" for ax, v in zip(AXES, rel, strict=True))
     return Claim(
         label,
         source,
@@ -110,14 +117,16 @@ def check_claims(groups: Mapping[str, Mapping[str, LoadedRun]]) -> list[Claim]:
         ))
         lo, hi = 70.0, 90.0
         tv = {k: float(window_tv(a[k].result, lo, hi).mean()) for k in (d, s, n)}
-        wins = [k for k in (d, s) if tv[n] < tv[k]]
+        wins = [k for k in (d, s) if tv[n] < LESS_CHATTER * tv[k]]
         claims.append(Claim(
             "A", "Fig. 7",
             "From 70 to 90 s NDO-STDSMC shows almost no chattering, while DSMC and STDSMC "
             "chatter visibly.",
             _verdict(len(wins), 2),
             "Total variation of the thrust in 70–90 s, mean over thrusters: "
-            + ", ".join(f"{k.upper()} {tv[k]:.0f} N" for k in (d, s, n)) + ".",
+            + ", ".join(f"{controller_name(k)} {tv[k]:.0f} N" for k in (d, s, n))
+            + f"; NDO-STDSMC clearly below (under {100 * LESS_CHATTER:.0f} % of): "
+            + (", ".join(controller_name(k) for k in wins) or "neither") + ".",
         ))
     if n in a and a[n].result.tau_hat_L is not None:
         claims.append(_observer_claim("A", "Fig. 6", a[n]))
@@ -137,7 +146,7 @@ def check_claims(groups: Mapping[str, Mapping[str, LoadedRun]]) -> list[Claim]:
             "Chattering is almost the same for the three controllers.",
             HOLDS if ratio < SAME_CHATTER_RATIO else FAILS,
             "Mean total variation over thrusters: "
-            + ", ".join(f"{k.upper()} {tvm[k] / 1000:.1f} kN" for k in (d, s, n))
+            + ", ".join(f"{controller_name(k)} {tvm[k] / 1000:.1f} kN" for k in (d, s, n))
             + f"; largest/smallest = {ratio:.2f} (read as the same below "
             f"{SAME_CHATTER_RATIO:.2f}).",
         ))
@@ -163,6 +172,6 @@ def check_claims(groups: Mapping[str, Mapping[str, LoadedRun]]) -> list[Claim]:
                 "Tracking in scenario B is markedly less accurate than in scenario A.",
                 _verdict(len(worse), len(common)),
                 "Mean position RMSE (x, y, z) larger in B than in A for: "
-                f"{', '.join(k.upper() for k in worse) or 'none'}.",
+                f"{', '.join(controller_name(k) for k in worse) or 'none'}.",
             ))
     return claims

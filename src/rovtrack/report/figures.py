@@ -78,7 +78,7 @@ def _highlight(ax, window: tuple[float, float] | None) -> None:
 
 
 def _time_axis(ax, traces: Sequence[Trace]) -> None:
-    end = max(float(tr.result.t[-1]) for tr in traces)
+    end = max(float(tr.result.t[-1]) + tr.result.dt for tr in traces)
     ax.set_xlim(0.0, end)
 
 

@@ -211,8 +211,9 @@ def scenario_figure_jobs(
 _CAPTIONS: dict[str, dict[str, str]] = {
     "A": {
         "paths": "Paper: the ROV tracks the seabed-scan path properly under all three "
-        "controllers. Look for: all three paths on the dashed reference, DSMC lagging most at "
-        "the corners. Depth increases downwards; the plan view is seen from above (north up).",
+        "controllers. Look for: how closely each path hugs the dashed reference, above all "
+        "after the corners (40, 60, 100, 120 s). Depth increases downwards; the plan view is "
+        "seen from above (north up, east right).",
         "errors": "Paper: DSMC's errors are markedly larger (its outer loop converges more "
         "slowly), STDSMC and NDO-STDSMC are close, NDO-STDSMC slightly better. Dotted lines: "
         "the path changes at 40, 60, 100 and 120 s.",
