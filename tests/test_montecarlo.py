@@ -411,3 +411,20 @@ def test_delta_still_means_the_single_run_perturbation(tmp_path):
     assert sc.spec.uncertainty.delta == 0.2
     assert sc.plant_vehicle().params.Xu == pytest.approx(1.2 * sc.vehicle.params.Xu)
     assert load_scenario("scenario-b").spec.uncertainty.delta_range() == (-0.2, 0.2)
+
+
+def test_diverged_runs_are_rows_too_and_the_summary_copes(tmp_path):
+    text = SCENARIO.format(uncertainty="").replace(
+        "value = [100.0, 0.0, 50.0, 0.0]", "value = [1.0e8, 0.0, 0.0, 0.0]"
+    )
+    path = tmp_path / "diverging.toml"
+    path.write_text(text)
+    out = tmp_path / "out"
+    result = CliRunner().invoke(
+        app, ["mc", str(path), "--runs", "2", "--seed", "1", "--out", str(out)]
+    )
+    assert result.exit_code == 0, result.output
+    table = pd.read_parquet(out / "results.parquet")
+    assert len(table) == 6 and table["diverged"].all()
+    assert table["rmse_x"].isna().all() and (table["divergence_reason"] != "").all()
+    assert "| ndo-stdsmc | 2 | 1 |" in (out / "summary.md").read_text()

@@ -86,6 +86,7 @@ def prepare(plan: CampaignPlan, out_dir: Path, resume: bool) -> set[int]:
                 "n_chunks": plan.n_chunks,
                 "rows": plan.total,
                 "columns": plan.columns(),
+                "complete": False,
                 "provenance": provenance(),
             },
         )
@@ -200,4 +201,8 @@ def run_campaign(
     if len(results) != plan.total:
         raise CampaignError(f"{out_dir}: {len(results)} rows in the chunks, expected {plan.total}")
     write_results(out_dir, results)
+    manifest = read_manifest(out_dir) or {}
+    manifest.pop("format", None)
+    manifest["complete"] = True
+    write_manifest(out_dir, manifest)
     return CampaignOutcome(out_dir, results, len(todo), len(done))

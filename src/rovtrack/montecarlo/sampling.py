@@ -76,9 +76,9 @@ def run_seed_sequence(seed: int, index: int) -> np.random.SeedSequence:
     return np.random.SeedSequence(seed, spawn_key=(index,))
 
 
-def _stream(seed: int, index: int, aspect: str) -> np.random.Generator:
-    child = run_seed_sequence(seed, index).spawn(len(STREAMS))[STREAMS[aspect]]
-    return np.random.default_rng(child)
+def _streams(seed: int, index: int) -> dict[str, np.random.SeedSequence]:
+    children = run_seed_sequence(seed, index).spawn(len(STREAMS))
+    return {aspect: children[i] for aspect, i in STREAMS.items()}
 
 
 def _randomizable(spec) -> bool:
@@ -117,7 +117,8 @@ def sample_run(scenario: Scenario, seed: int, index: int) -> RunParameters:
     """
     unc = scenario.spec.uncertainty
     lo, hi = unc.delta_range()
-    rng = _stream(seed, index, "coefficients")
+    streams = _streams(seed, index)
+    rng = np.random.default_rng(streams["coefficients"])
     n = len(HYDRODYNAMIC_COEFFICIENTS)
     if unc.distribution == "uniform":
         delta = rng.uniform(lo, hi, n)
@@ -128,7 +129,7 @@ def sample_run(scenario: Scenario, seed: int, index: int) -> RunParameters:
     scales, phases = list(base.disturbance_scale), list(base.disturbance_phase)
     rnd = unc.disturbance
     if rnd is not None:
-        rng = _stream(seed, index, "disturbance")
+        rng = np.random.default_rng(streams["disturbance"])
         for j, spec in enumerate(scenario.disturbances):
             if not _randomizable(spec):
                 continue
@@ -141,7 +142,7 @@ def sample_run(scenario: Scenario, seed: int, index: int) -> RunParameters:
 
     eta0, nu0 = base.eta0, base.nu0
     if unc.initial is not None:
-        rng = _stream(seed, index, "initial")
+        rng = np.random.default_rng(streams["initial"])
         eta0 = eta0 + rng.uniform(-1.0, 1.0, 4) * np.array(unc.initial.eta)
         nu0 = nu0 + rng.uniform(-1.0, 1.0, 4) * np.array(unc.initial.nu)
     return RunParameters(index, seed, delta, tuple(scales), tuple(phases), eta0, nu0)
@@ -183,6 +184,4 @@ def build_run(
     gains: dict[str, Any] | None = None,
 ) -> ClosedLoop:
     """The closed loop of one Monte Carlo run for one controller (and optional gain overrides)."""
-    loop = perturbed_scenario(scenario, params).build(controller, delta=params.delta, gains=gains)
-    loop.meta["montecarlo"] = params.to_json()
-    return loop
+    return perturbed_scenario(scenario, params).build(controller, delta=params.delta, gains=gains)

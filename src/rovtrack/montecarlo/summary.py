@@ -11,6 +11,8 @@ Definitions used in the summary:
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -23,26 +25,32 @@ from ..storage import _atomic, write_text
 PERCENTILES = (5, 50, 95)
 #: The controller whose robustness the summary asks about, and its rivals.
 CHALLENGER = "ndo-stdsmc"
-#: Fallback colours (Okabe-Ito) when :mod:`rovtrack.report.style` offers none.
-_PALETTE = {"dsmc": "#E69F00", "stdsmc": "#56B4E9", "ndo-stdsmc": "#009E73"}
-_OTHER = ("#CC79A7", "#D55E00", "#0072B2", "#F0E442", "#999999")
+#: Fallback colours (Okabe-Ito) when :mod:`rovtrack.report.style` is not available.
+_PALETTE = {"dsmc": "#D55E00", "stdsmc": "#0072B2", "ndo-stdsmc": "#009E73"}
+_OTHER = ("#CC79A7", "#E69F00", "#56B4E9", "#7F7F7F", "#F0E442", "#8C564B")
 
 
 def controller_colors(controllers: list[str]) -> dict[str, str]:
-    """A colour per controller: the report's style if it defines one, else a fixed palette."""
-    palette = dict(_PALETTE)
-    try:  # the figures module of rovtrack.report, when present, is the reference
-        from ..report import style  # type: ignore[attr-defined]
+    """A colour per controller: :func:`rovtrack.report.style.controller_color` when present."""
+    try:
+        from ..report.style import controller_color
+    except ImportError:  # pragma: no cover - the report package is optional here
 
-        for name in ("CONTROLLER_COLORS", "CONTROLLER_COLOURS", "COLORS"):
-            found = getattr(style, name, None)
-            if isinstance(found, dict):
-                palette.update({k: v for k, v in found.items() if isinstance(v, str)})
-                break
-    except ImportError:
-        pass
-    extra = iter(_OTHER * 4)
-    return {c: palette.get(c) or next(extra) for c in controllers}
+        def controller_color(kind: str) -> str:
+            return _PALETTE.get(kind) or _OTHER[sum(map(ord, kind)) % len(_OTHER)]
+
+    return {c: controller_color(c) for c in controllers}
+
+
+@contextmanager
+def _style() -> Iterator[None]:
+    try:
+        from ..report.style import context
+    except ImportError:  # pragma: no cover
+        yield
+        return
+    with context():
+        yield
 
 
 def _controllers(frame: pd.DataFrame) -> list[str]:
@@ -196,37 +204,40 @@ def summary_markdown(frame: pd.DataFrame, info: dict[str, Any]) -> str:
 
 
 def _save(fig, path: Path) -> None:
-    _atomic(path, lambda p: fig.savefig(p, format="png", dpi=110, bbox_inches="tight"))
+    _atomic(path, lambda p: fig.savefig(p, format="png", dpi=110))
 
 
 def write_figures(frame: pd.DataFrame, out_dir: Path) -> list[Path]:
     """``rmse_boxplot.png`` (one panel per axis) and ``saturation_chattering.png`` (violins)."""
-    import matplotlib
+    with _style():
+        return _draw_figures(frame, Path(out_dir))
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+
+def _draw_figures(frame: pd.DataFrame, out_dir: Path) -> list[Path]:
+    from matplotlib.figure import Figure
 
     ctrls = _controllers(frame)
     colors = controller_colors(ctrls)
     ok = frame[~frame["diverged"]]
     paths = []
 
-    fig, axes = plt.subplots(1, 4, figsize=(13, 3.6))
+    fig = Figure(figsize=(13, 3.8), layout="constrained")
+    axes = fig.subplots(1, 4)
     for ax, axis in zip(axes, AXES, strict=True):
         data = [ok.loc[ok["controller"] == c, f"rmse_{axis}"].to_numpy() for c in ctrls]
-        box = ax.boxplot(data, patch_artist=True, whis=(5, 95), showfliers=False)
+        box = ax.boxplot(
+            data, patch_artist=True, whis=(5, 95), showfliers=False, medianprops={"color": "black"}
+        )
         ax.set_xticks(range(1, len(ctrls) + 1), ctrls, rotation=20)
         for patch, c in zip(box["boxes"], ctrls, strict=True):
             patch.set_facecolor(colors[c])
         ax.set_title(f"RMSE {axis} ({'rad' if axis == 'psi' else 'm'})")
-        ax.grid(axis="y", alpha=0.3)
     fig.suptitle("Tracking RMSE over the sampled plants (whiskers: 5th-95th percentile)")
-    fig.tight_layout()
-    paths.append(Path(out_dir) / "rmse_boxplot.png")
+    paths.append(out_dir / "rmse_boxplot.png")
     _save(fig, paths[-1])
-    plt.close(fig)
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    fig = Figure(figsize=(10, 3.8), layout="constrained")
+    axes = fig.subplots(1, 2)
     for ax, (series, title) in zip(
         axes,
         ((saturation_mean(ok), "saturated fraction (mean over thrusters)"),
@@ -242,11 +253,8 @@ def write_figures(frame: pd.DataFrame, out_dir: Path) -> list[Path]:
                 body.set_alpha(0.7)
         ax.set_xticks(range(1, len(ctrls) + 1), ctrls, rotation=20)
         ax.set_title(title)
-        ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    paths.append(Path(out_dir) / "saturation_chattering.png")
+    paths.append(out_dir / "saturation_chattering.png")
     _save(fig, paths[-1])
-    plt.close(fig)
     return paths
 
 
