@@ -240,6 +240,19 @@ def test_a_dask_local_cluster_gives_the_local_table(plan, reference, tmp_path):
     pd.testing.assert_frame_equal(got, reference)
 
 
+def test_a_running_scheduler_address_gives_the_local_table(plan, reference, tmp_path):
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
+        dashboard_address=None,
+    ) as cluster:  # fmt: skip
+        address = cluster.scheduler_address
+        assert address.startswith("tcp://127.0.0.1:")
+        got = run_campaign(plan, tmp_path / "tcp", scheduler=address).results
+    pd.testing.assert_frame_equal(got, reference)
+
+
 # -- one row, alone ------------------------------------------------------------------------
 def test_row_i_equals_rovtrack_run_with_mc_seed_and_index(scenario_path, reference, tmp_path):
     runner = CliRunner()
