@@ -224,7 +224,7 @@ def reproduction_html(
         H.provenance_html(_run_provenance(groups) + _report_provenance()),
         "<h3>Runs</h3>",
         H.simple_table_html(["run", "scenario", "engine", "steps", "duration [s]", "date"],
-                            run_rows),
+                            run_rows, left=3),
         "<h3>Scenario files used</h3>",
         H.scenario_files_html(_scenario_files(groups, base)),
         "</section>",
@@ -310,7 +310,8 @@ def write_run_figures(
 def comparison_metrics(plan: Plan) -> tuple[list[str], list[list[str]]]:
     """The compare table: header and one row per run (RMSE, MEAN per axis, chattering, …)."""
     header = ["run", "scenario", "controller"]
-    header += [f"RMSE {a}" for a in AXES] + [f"MEAN {a}" for a in AXES]
+    names = ["x", "y", "z", "ψ"]
+    header += [f"RMSE {a}" for a in names] + [f"MEAN {a}" for a in names]
     header += ["TV mean [kN]", "saturated [%]", "effort [kN s]"]
     rows = []
     for group in plan.groups.values():
@@ -374,14 +375,15 @@ def write_comparison(
         '<p class="lead">RMSE and MEAN of the tracking errors (x, y, z in m; ψ in rad), mean '
         "total variation of the thrust (chattering), time at a thrust limit and control "
         "effort (SPEC §6).</p>"
-        + H.simple_table_html(header, rows)
+        + H.simple_table_html(header, rows, left=3)
         + "</section>"
         + '<section id="figures"><h2>Figures</h2>'
         + "".join(H.figure_html(f, out_dir) for f in figs)
         + "</section>"
         + '<section id="provenance"><h2>Provenance</h2>'
         + H.provenance_html(_run_provenance({name: group}) + _report_provenance())
-        + H.simple_table_html(["run", "directory", "engine", "git commit", "date"], run_rows)
+        + H.simple_table_html(["run", "directory", "engine", "git commit", "date"], run_rows,
+                              left=5)
         + "<h3>Scenario files used</h3>" + H.scenario_files_html(files)
         + "</section>"
     )

@@ -26,6 +26,8 @@ FAILS = "does not hold"
 SAME_CHATTER_RATIO = 1.25
 #: "Clearly less" chattering: total variation below this fraction of the other controller's.
 LESS_CHATTER = 0.8
+#: "Short-term" saturation: at most this fraction of the run at a limit, per thruster.
+SHORT_SATURATION = 0.10
 #: "Very accurate" estimate: observer RMSE below this fraction of the RMS of tau_L, per axis.
 ACCURATE_OBSERVER = 0.05
 
@@ -152,12 +154,17 @@ def check_claims(groups: Mapping[str, Mapping[str, LoadedRun]]) -> list[Claim]:
         ))
         sat = np.asarray(b[n].metrics["saturation"], dtype=float)
         hit = [f"T{j + 1} {100 * v:.1f} %" for j, v in enumerate(sat) if v > 0]
+        if not hit:
+            verdict = FAILS
+        else:
+            verdict = HOLDS if sat.max() <= SHORT_SATURATION else PARTLY
         claims.append(Claim(
             "B", "Fig. 10",
-            "The disturbance exceeds single thrusters' capacity; some thrusters saturate "
-            "for short stretches (thrusters 1–5 in the paper).",
-            HOLDS if hit else FAILS,
-            "NDO-STDSMC time at a limit: " + (", ".join(hit) if hit else "none") + ".",
+            "The disturbance exceeds single thrusters' capacity at times; some thrusters "
+            "saturate for short stretches (thrusters 1–5 in the paper).",
+            verdict,
+            "NDO-STDSMC time at a limit: " + (", ".join(hit) if hit else "none")
+            + f" (read as short when at most {100 * SHORT_SATURATION:.0f} % of the run).",
         ))
     if n in b and b[n].result.tau_hat_L is not None:
         claims.append(_observer_claim("B", "Fig. 11", b[n]))

@@ -118,7 +118,8 @@ def register(app: typer.Typer) -> None:
                          lambda cb: write_run_figures(plan, target, vector, cb))
         except RovtrackError as exc:
             raise _fail(err, str(exc), 1) from None
-        out.print(f"{len(figs)} figures ({len(figs) * 2} files) -> {target}", highlight=False)
+        out.print(f"{len(figs)} figures ({len(figs) * 2} files) -> {target}",
+                  highlight=False, markup=False)
 
     @app.command()
     def compare(
@@ -139,6 +140,7 @@ def register(app: typer.Typer) -> None:
         vector: VectorOpt = "pdf",
     ) -> None:
         """Overlay several runs: the same figures, a metrics table, metrics.csv, compare.html."""
+        from rich.markup import escape
         from rich.table import Table
 
         from .build import comparison_metrics, default_compare_dir, plan_runs, write_comparison
@@ -162,11 +164,11 @@ def register(app: typer.Typer) -> None:
         table = Table(title="compared runs (all metrics: compare.html, metrics.csv)",
                       title_justify="left")
         for i in keep:
-            table.add_column(header[i], justify="left" if i == 0 else "right")
+            table.add_column(escape(header[i]), justify="left" if i == 0 else "right")
         for row in rows:
-            table.add_row(*(row[i] for i in keep))
+            table.add_row(*(escape(row[i]) for i in keep))
         out.print(table)
-        out.print(f"report: {page}", highlight=False)
+        out.print(f"report: {page}", highlight=False, markup=False)
 
     @app.command()
     def report(
@@ -184,4 +186,4 @@ def register(app: typer.Typer) -> None:
             raise _fail(err, str(exc), EXIT_BAD_INPUT) from None
         except RovtrackError as exc:
             raise _fail(err, str(exc), 1) from None
-        out.print(f"report: {page}", highlight=False)
+        out.print(f"report: {page}", highlight=False, markup=False)

@@ -16,6 +16,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
+from matplotlib.ticker import MaxNLocator
 
 from ..metrics import total_variation
 from ..sim.result import AXES, SimResult
@@ -77,6 +78,11 @@ def _highlight(ax, window: tuple[float, float] | None) -> None:
         ax.axvspan(*window, color=style.HIGHLIGHT_COLOR, alpha=0.3, lw=0, zorder=0)
 
 
+def _widths(n: int, widest: float = 2.2, thinnest: float = 1.0) -> list[float]:
+    """Line widths decreasing over overlaid runs, so a run hidden under the next shows."""
+    return [widest] if n == 1 else list(np.linspace(widest, thinnest, n))
+
+
 def _time_axis(ax, traces: Sequence[Trace]) -> None:
     end = max(float(tr.result.t[-1]) + tr.result.dt for tr in traces)
     ax.set_xlim(0.0, end)
@@ -112,10 +118,10 @@ def trajectory_figure(traces: Sequence[Trace], title: str) -> Figure:
             ax3.plot(eta_d[:, 1], eta_d[:, 0], eta_d[:, 2], color=color, ls=ls, lw=1.6)
             ax2.plot(eta_d[:, 1], eta_d[:, 0], color=color, ls=ls, lw=1.6)
             handles.append(Line2D([], [], color=color, ls=ls, lw=1.6, label=label))
-        for tr in traces:
+        for tr, lw in zip(traces, _widths(len(traces)), strict=True):
             eta = tr.result.eta
-            ax3.plot(eta[:, 1], eta[:, 0], eta[:, 2], color=tr.color, lw=1.1, alpha=0.9)
-            ax2.plot(eta[:, 1], eta[:, 0], color=tr.color, lw=1.1, alpha=0.9)
+            ax3.plot(eta[:, 1], eta[:, 0], eta[:, 2], color=tr.color, lw=lw)
+            ax2.plot(eta[:, 1], eta[:, 0], color=tr.color, lw=lw)
             ax2.plot(eta[0, 1], eta[0, 0], "o", color=tr.color, ms=5)
             handles.append(Line2D([], [], color=tr.color, lw=1.6, label=tr.label))
         ax2.plot(ref[0, 1], ref[0, 0], "s", color=style.REFERENCE_COLOR, ms=5, mfc="none")
@@ -130,6 +136,8 @@ def trajectory_figure(traces: Sequence[Trace], title: str) -> Figure:
         ax3.set_ylabel("x (north) [m]")
         ax3.set_zlabel("z (depth, down) [m]")
         ax3.invert_zaxis()
+        for axis in (ax3.xaxis, ax3.yaxis, ax3.zaxis):
+            axis.set_major_locator(MaxNLocator(5))
         ax3.set_title("3-D view")
         ax3.view_init(elev=25, azim=-60)
         ax2.set_xlabel("y (east) [m]")
@@ -169,8 +177,8 @@ def errors_figure(
             _highlight(ax, highlight)
             _mark_transitions(ax, marks)
             ax.axhline(0.0, color="#000000", lw=0.6)
-            for tr in traces:
-                ax.plot(tr.result.t, tr.result.error[:, i], color=tr.color, lw=1.0,
+            for tr, lw in zip(traces, _widths(len(traces), 1.5, 0.9), strict=True):
+                ax.plot(tr.result.t, tr.result.error[:, i], color=tr.color, lw=lw,
                         label=tr.label)
             ax.set_ylabel(style.ERROR_LABELS[axis])
         axes[-1].set_xlabel("time t [s]")
@@ -277,8 +285,10 @@ def thrusters_figure(
     -------
     matplotlib.figure.Figure
     """
-    m = traces[0].result.u.shape[1]
-    names = traces[0].result.meta.get("thrusters") or [f"T{j + 1}" for j in range(m)]
+    widest = max(traces, key=lambda tr: tr.result.u.shape[1])
+    m = widest.result.u.shape[1]
+    names = list(widest.result.meta.get("thrusters") or [])
+    names += [f"T{j + 1}" for j in range(len(names), m)]
     cols = len(traces)
     with style.context():
         fig = Figure(figsize=(max(4.6 * cols + 1.2, 9.0), 1.45 * m + 1.6), layout="constrained")
@@ -290,6 +300,9 @@ def thrusters_figure(
             upper = np.asarray(r.meta.get("upper", np.full(m, np.nan)), dtype=float)
             for j in range(m):
                 ax = axes[j, c]
+                if j >= r.u.shape[1]:  # a run with fewer thrusters than the widest
+                    ax.set_axis_off()
+                    continue
                 _highlight(ax, highlight)
                 _mark_transitions(ax, marks)
                 for s, e in _true_spans(r.saturated[:, j]):
@@ -391,14 +404,14 @@ def chattering_figure(
     with style.context():
         fig = Figure(figsize=(13.0, 4.8), layout="constrained")
         ax_bar, ax_time = fig.subplots(1, 2, width_ratios=(1.15, 1.0))
-        m = traces[0].result.u.shape[1]
+        m = max(tr.result.u.shape[1] for tr in traces)
         width = 0.8 / len(traces)
-        x = np.arange(m)
         for i, tr in enumerate(traces):
             tv = total_variation(tr.result.u) / 1000.0
+            x = np.arange(tv.size)
             ax_bar.bar(x + (i - (len(traces) - 1) / 2) * width, tv, width, color=tr.color,
                        label=f"{tr.label} (mean {tv.mean():.1f} kN)")
-        ax_bar.set_xticks(x, [f"T{j + 1}" for j in range(m)])
+        ax_bar.set_xticks(np.arange(m), [f"T{j + 1}" for j in range(m)])
         ax_bar.set_xlabel("thruster")
         ax_bar.set_ylabel("total variation $\\sum_k |u_j[k+1]-u_j[k]|$ [kN]")
         ax_bar.set_title("whole run, per thruster")

@@ -36,8 +36,10 @@ h2 { margin:4px 0 12px; font-size:22px; border-bottom:2px solid var(--accent);
      padding-bottom:4px; }
 h3 { margin:22px 0 8px; font-size:17px; }
 p.lead { color:var(--muted); margin-top:0; }
+.tablewrap { overflow-x:auto; max-width:100%; }
 table { border-collapse:collapse; margin:8px 0 14px; font-variant-numeric:tabular-nums; }
-th, td { border:1px solid var(--line); padding:4px 10px; text-align:right; }
+th, td { border:1px solid var(--line); padding:4px 9px; text-align:right; }
+.tablewrap table { font-size:14px; }
 th { background:#eef1f6; }
 td.name, th.name { text-align:left; }
 tr.group td { background:#f3f5f9; font-weight:700; text-align:left; }
@@ -134,26 +136,30 @@ def comparison_table_html(
                          f'<td class="{oc}">{esc(fmt_number(o))}</td>')
         out.append(f'<tr><td class="name">{esc(row["axis"])}</td>{"".join(cells)}</tr>')
     out.append("</tbody></table>")
-    return "".join(out)
+    return '<div class="tablewrap">' + "".join(out) + "</div>"
 
 
 def simple_table_html(
-    header: Sequence[str], rows: Iterable[Sequence[Any]], caption: str | None = None
+    header: Sequence[str],
+    rows: Iterable[Sequence[Any]],
+    caption: str | None = None,
+    left: int = 1,
 ) -> str:
-    """A plain table; the first column is left-aligned."""
+    """A plain table; the first ``left`` columns (text) are left-aligned, the rest right."""
     cap = f"<caption>{esc(caption)}</caption>" if caption else ""
     th = "".join(
-        f'<th class="name">{esc(h)}</th>' if i == 0 else f"<th>{esc(h)}</th>"
+        f'<th class="name">{esc(h)}</th>' if i < left else f"<th>{esc(h)}</th>"
         for i, h in enumerate(header)
     )
     body = "".join(
         "<tr>" + "".join(
-            f'<td class="name">{esc(c)}</td>' if i == 0 else f"<td>{esc(c)}</td>"
+            f'<td class="name">{esc(c)}</td>' if i < left else f"<td>{esc(c)}</td>"
             for i, c in enumerate(row)
         ) + "</tr>"
         for row in rows
     )
-    return f"<table>{cap}<thead><tr>{th}</tr></thead><tbody>{body}</tbody></table>"
+    return (f'<div class="tablewrap"><table>{cap}<thead><tr>{th}</tr></thead>'
+            f"<tbody>{body}</tbody></table></div>")
 
 
 _VERDICT_CLASS = {HOLDS: "v-holds", PARTLY: "v-partly", FAILS: "v-fails"}
@@ -171,9 +177,11 @@ def claims_table_html(claims: Sequence[Claim]) -> str:
             f'<td class="name">{esc(c.evidence)}</td></tr>'
         )
     return (
-        '<table><thead><tr><th class="name">scenario</th><th class="name">paper</th>'
+        '<div class="tablewrap"><table><thead><tr><th class="name">scenario</th>'
+        '<th class="name">paper</th>'
         '<th class="name">the paper says</th><th class="name">in rovtrack</th>'
-        '<th class="name">numbers</th></tr></thead><tbody>' + "".join(rows) + "</tbody></table>"
+        '<th class="name">numbers</th></tr></thead><tbody>' + "".join(rows)
+        + "</tbody></table></div>"
     )
 
 
