@@ -93,7 +93,11 @@ def main(argv: list[str] | None = None) -> None:
 
     cmd = f"{COMMAND} --runs {args.runs}" if args.runs != 1000 else COMMAND
     print(f"# rovtrack engine benchmark — reproduce with: {cmd}")
-    print(f"# python {sys.version.split()[0]}, numpy {np.__version__}, cores {os.cpu_count()}")
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    print(
+        f"# python {sys.version.split()[0]}, numpy {np.__version__}, cores {os.cpu_count()}, "
+        f"load average {load} (wall figures need an idle machine)"
+    )
 
     t0 = time.perf_counter()
     loop = load_scenario("scenario-b").build("ndo-stdsmc")
@@ -123,8 +127,13 @@ def main(argv: list[str] | None = None) -> None:
     print(f"  packing: {1e6 * pack_s / args.runs:.1f} µs per run")
     results = {}
     for workers in (1, 2):
-        wall = _best(lambda w=workers: results.__setitem__(w, run_batch(loops, "compiled", w)), 1)
-        print(f"  workers {workers}: {wall:6.2f} s  {steps / wall / 1e6:6.2f} M run-steps/s")
+        cpu0, t0 = time.process_time(), time.perf_counter()
+        results[workers] = run_batch(loops, "compiled", workers)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
+        print(
+            f"  workers {workers}: {wall:6.2f} s  {steps / wall / 1e6:6.2f} M run-steps/s  "
+            f"(CPU {1e9 * cpu / steps:.0f} ns per run-step)"
+        )
     if results[1] != results[2]:
         raise SystemExit("batch results differ between 1 and 2 workers")
 

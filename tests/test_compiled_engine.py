@@ -252,6 +252,27 @@ def test_batch_metrics_equal_compute_metrics(scenarios):
         assert metrics == expected
 
 
+def test_other_thruster_count(scenarios):
+    """Six thrusters (the generic path of the streamed effort sum) and runs of odd lengths."""
+    from dataclasses import replace
+
+    from rovtrack.thrusters import PseudoInverseClipAllocator, ThrusterConfig
+
+    sc = scenarios["scenario-b"]
+    vehicle = replace(sc.vehicle, thrusters=sc.vehicle.thrusters[:6])
+    loops = []
+    for steps in (1, 7, 1333):
+        loop = sc.build("stdsmc")
+        loop.allocator = PseudoInverseClipAllocator(ThrusterConfig.from_vehicle(vehicle))
+        loop.steps = steps
+        loops.append(loop)
+    _assert_same_result(simulate(loops[-1]), simulate_compiled(loops[-1]))
+    for loop, metrics in zip(loops, batch_metrics(loops), strict=True):
+        expected = compute_metrics(simulate(loop))
+        expected["diverged"] = False
+        assert metrics == expected
+
+
 def _varied_loops(scenarios, count=12, steps=1500):
     rng = np.random.default_rng(4)
     loops = []

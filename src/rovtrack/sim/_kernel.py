@@ -128,6 +128,12 @@ def pairwise_push(x, st, lanes, stack, program, o, length):
         return
     if n_leaf >= 8 and n_leaf % 8 == 0:
         lanes[8] = _lanes(lanes)
+    _pairwise_finish_leaf(st, lanes, stack, program, o, length)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _pairwise_finish_leaf(st, lanes, stack, program, o, length):
+    """Push the finished leaf ``lanes[8]`` and apply the combinations that follow it."""
     sp = st[3]
     stack[sp] = lanes[8]
     sp += 1
@@ -142,6 +148,30 @@ def pairwise_push(x, st, lanes, stack, program, o, length):
     st[0] = pi
     st[2] = 0
     st[3] = sp
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def pairwise_push_row(u, m, st, lanes, stack, program, o, length):
+    """Add ``|u_0| ... |u_{m-1}|`` (one step's thrusts) to the streamed pairwise sum.
+
+    With 8 thrusters every leaf of numpy's tree starts on a step and holds whole steps (all
+    splits fall on multiples of 8), so lane j is thruster j: one add per thruster and step.
+    Other counts go value by value through :func:`pairwise_push`.
+    """
+    if m != 8:
+        for j in range(m):
+            pairwise_push(abs(u[j]), st, lanes, stack, program, o, length)
+        return
+    if st[2] == 0:
+        for j in range(8):
+            lanes[j] = abs(u[j])
+    else:
+        for j in range(8):
+            lanes[j] = lanes[j] + abs(u[j])
+    st[2] += 8
+    if st[2] == st[1]:
+        lanes[8] = _lanes(lanes)
+        _pairwise_finish_leaf(st, lanes, stack, program, o, length)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -511,8 +541,8 @@ def run_one(header, dists, floats, programs, log_every, series, metrics, final):
                 metrics[M_THRUSTERS + j] += abs(u[j] - u_prev[j])
             if sat[j]:
                 metrics[M_THRUSTERS + m_max + j] += 1.0
-            pairwise_push(abs(u[j]), pw_state, pw_lanes, pw_stack, programs, pw_o, pw_len)
             u_prev[j] = u[j]
+        pairwise_push_row(u, m, pw_state, pw_lanes, pw_stack, programs, pw_o, pw_len)
 
         # 4. observer (observer.py, step): S += dt (-K tau_hat + K (N0(nu) - tau_T))
         if has_observer:
