@@ -59,6 +59,8 @@ _ZEROS4 = np.zeros(4)
 
 
 def _vec4(a) -> np.ndarray:
+    if type(a) is np.ndarray and a.shape == (4,) and a.dtype == np.float64:
+        return a  # the common case, without broadcast_to's overhead
     return np.broadcast_to(np.asarray(a, dtype=float), (4,))
 
 
