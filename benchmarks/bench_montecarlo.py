@@ -59,6 +59,8 @@ def main(argv: list[str] | None = None) -> int:
     plan = CampaignPlan("mc", sc, args.plants, args.seed, cases, chunk_size=args.chunk_size)
     steps = plan.total * sc.steps
     print(f"reproduce: {shlex.join([sys.executable, *sys.argv])}")
+    if hasattr(os, "getloadavg"):  # other processes on the machine distort wall-clock times
+        print("load average before: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
     print(
         f"{args.plants} plants x {len(cases)} controllers of {sc.name} = {plan.total} runs, "
         f"{steps / 1e6:.1f} M run-steps; engine {engine}; {args.workers} cores; "
@@ -71,12 +73,13 @@ def main(argv: list[str] | None = None) -> int:
     print(f"warm-up (compilation or cache load) in this process: {time.perf_counter() - t0:.1f} s")
 
     with tempfile.TemporaryDirectory(prefix="rovtrack-bench-") as tmp:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         local = run_campaign(plan, Path(tmp) / "local", engine=args.engine, workers=args.workers)
-        t_local = time.perf_counter() - t0
+        t_local, cpu = time.perf_counter() - t0, time.process_time() - c0
         print(
             f"local:        {t_local:8.1f} s  {plan.total / t_local:8.1f} runs/s  "
-            f"{steps / t_local / 1e6:6.2f} M run-steps/s"
+            f"{steps / t_local / 1e6:6.2f} M run-steps/s  ({cpu:.1f} CPU s in this process: "
+            f"{steps / cpu / 1e6:.2f} M run-steps per CPU second)"
         )
         if args.plants:
             per_10k = t_local * 10000 / args.plants
@@ -114,6 +117,8 @@ def main(argv: list[str] | None = None) -> int:
             f"with start-up {(t_dask + t_start) / t_local:.2f}"
         )
         print(f"tables: {_equal(local.results, dask.results)}")
+    if hasattr(os, "getloadavg"):
+        print("load average after: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
     return 0
 
 
