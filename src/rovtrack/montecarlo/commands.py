@@ -190,8 +190,8 @@ def mc(
 ) -> None:
     """Monte Carlo campaign: every controller on RUNS plants drawn from the uncertainty table.
 
-    Writes DIR/campaign.json, DIR/chunks/*.parquet, DIR/results.parquet (one row per run and
-    controller), DIR/summary.md and its PNG figures.
+    Writes DIR/results.parquet (one row per run and controller), DIR/summary.md with its PNG
+    figures, DIR/campaign.json and DIR/chunks/. See docs/montecarlo.md.
     """
     from ..control.registry import CONTROLLERS
     from ..scenario import load_scenario
@@ -236,7 +236,37 @@ def mc(
     summary = write_summary(
         outcome.results, out_dir, {"scenario": sc.name, "seed": seed, "distribution": dist}
     )
+    _print_medians(outcome.results)
     _report(outcome, summary)
+
+
+def _print_medians(frame) -> None:
+    from rich.table import Table
+
+    from ..sim.result import AXES
+    from .summary import CHALLENGER, beats, rmse_percentiles
+
+    pct = rmse_percentiles(frame)
+    table = Table(title="median RMSE over the plants (m; psi in rad)", title_justify="left")
+    table.add_column("controller")
+    for axis in (*AXES, "mean"):
+        table.add_column(axis, justify="right")
+    table.add_column("diverged", justify="right")
+    for ctrl, sub in pct.groupby("controller", sort=False):
+        diverged = int(frame.loc[frame["controller"] == ctrl, "diverged"].sum())
+        table.add_row(ctrl, *(f"{v:.5g}" for v in sub["p50"]), str(diverged))
+    cli = _cli()
+    cli.out.print(table)
+    for rival in dict.fromkeys(frame["controller"]):
+        if rival == CHALLENGER:
+            continue
+        b = beats(frame, CHALLENGER, rival)
+        if b is not None:
+            cli.out.print(
+                f"{CHALLENGER} beats {rival} on the mean of the axes on {b['mean of axes']:.1%} "
+                f"of {int(b['plants'])} plants (on every axis: {b['all axes']:.1%})",
+                highlight=False,
+            )
 
 
 def _report(outcome, summary: Path) -> None:
