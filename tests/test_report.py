@@ -91,6 +91,25 @@ def test_controller_colours_are_fixed_and_distinct():
     assert len(set(colours)) == len(colours)
 
 
+def test_each_controller_has_its_colour_in_every_figure(repro_dir):
+    from matplotlib.colors import to_hex
+
+    from rovtrack.report import figures
+    from rovtrack.report.runset import make_traces
+
+    runs = [load_run(_b_run(repro_dir, k)) for k in PAPER_CONTROLLERS]
+    traces = make_traces(runs)
+    assert [t.label for t in traces] == ["DSMC", "STDSMC", "NDO-STDSMC"]
+    expected = {style.CONTROLLER_COLORS[k].lower() for k in PAPER_CONTROLLERS}
+    for fig in (figures.errors_figure(traces, "e"), figures.thrusters_figure(traces, "t"),
+                figures.trajectory_figure(traces, "p")):
+        used = {to_hex(line.get_color()) for ax in fig.axes for line in ax.get_lines()}
+        assert expected <= {c.lower() for c in used}
+    thr = figures.thrusters_figure(traces, "t")
+    titles = [ax.get_title() for ax in thr.axes if ax.get_title()]
+    assert titles == ["DSMC", "STDSMC", "NDO-STDSMC"]
+
+
 def test_numbers_formatted_like_the_paper():
     assert fmt_number(0.09305) == "0.09305"
     assert fmt_number(-1.9e-5) == "−1.9×10⁻⁵"

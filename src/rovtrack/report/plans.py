@@ -220,7 +220,8 @@ _CAPTIONS: dict[str, dict[str, str]] = {
         "observer": "Paper: the observer estimates the lumped disturbance very accurately. "
         "Look for: the dashed estimate on top of the true τ_L; the right column shows how "
         "small the error is (spikes at the path changes, where ν̇ jumps).",
-        "thrusters": "Paper: all three controllers chatter at the path changes (40, 60, 100, "
+        "thrusters": "Applied thrust (after saturation) of each thruster, one column per "
+        "controller. Paper: all three controllers chatter at the path changes (40, 60, 100, "
         "120 s); during the steady stretch 70–90 s (yellow) NDO-STDSMC shows almost no "
         "chattering while DSMC and STDSMC chatter visibly. Red shading: thruster at a limit. "
         "Thrusters 5–8 are vertical and share one command in this 4-DoF model.",
@@ -236,7 +237,8 @@ _CAPTIONS: dict[str, dict[str, str]] = {
         "STDSMC. Dotted lines: the path changes at 50 and 100 s (heading reversal at 100 s).",
         "observer": "Paper: the strong external disturbance is estimated accurately by the "
         "NDO, which is what makes NDO-STDSMC more robust (active feed-forward compensation).",
-        "thrusters": "Paper: the disturbance exceeds a single thruster's capacity at times "
+        "thrusters": "Applied thrust (after saturation) of each thruster, one column per "
+        "controller. Paper: the disturbance exceeds a single thruster's capacity at times "
         "(visible on thrusters 1–5), some thrusters saturate briefly (red shading), and "
         "chattering is about the same for all three controllers, mainly at the path changes.",
         "chattering": "Paper: chattering is almost the same for the three controllers "
