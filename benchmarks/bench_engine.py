@@ -82,7 +82,7 @@ print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=1000, help="runs in the batch (default 1000)")
-    parser.add_argument("--repeats", type=int, default=5, help="repeats of the single run")
+    parser.add_argument("--repeats", type=int, default=10, help="repeats of the single run")
     args = parser.parse_args(argv)
 
     from rovtrack.scenario import load_scenario

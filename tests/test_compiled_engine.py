@@ -300,6 +300,17 @@ def test_batch_runs_equal_the_same_runs_alone(scenarios):
         assert batch_metrics([loop]) == [metrics]
 
 
+def test_batches_from_several_threads(scenarios):
+    """Dask-style callers: concurrent batches (1 or 2 workers) give the same results."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    loops = _varied_loops(scenarios, count=6, steps=400)
+    expected = batch_metrics(loops, workers=1)
+    with ThreadPoolExecutor(4) as pool:
+        futures = [pool.submit(batch_metrics, loops, 1 + i % 2) for i in range(6)]
+        assert all(f.result() == expected for f in futures)
+
+
 def test_decimated_batch_series(scenarios):
     loops = _varied_loops(scenarios, count=4, steps=700)
     every = 7

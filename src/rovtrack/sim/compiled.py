@@ -14,6 +14,7 @@ frame, any number of them summed); the pinv-clip allocator. Anything else raises
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Sequence
 from functools import lru_cache
 from typing import Any
@@ -56,6 +57,9 @@ class UnsupportedByCompiledEngine(RovtrackError, TypeError):
 _CONTROLLERS = {DSMC: K.CTRL_DSMC, STDSMC: K.CTRL_STDSMC, NDOSTDSMC: K.CTRL_NDO_STDSMC}
 _GAIN_ORDER = ("gamma1", "gamma2", "rho1", "rho2", "rho3", "k", "K")
 _ZEROS4 = np.zeros(4)
+#: numba's thread pool takes one parallel launch at a time (the workqueue layer is not
+#: re-entrant): batches from several Python threads queue here. Serial calls need no lock.
+_POOL_LOCK = threading.Lock()
 
 
 def _vec4(a) -> np.ndarray:
@@ -255,11 +259,15 @@ def _execute(packed: PackedRuns, log_every: int, n_log: int, parallel: bool = Tr
     status = np.zeros(runs, dtype=np.int64)
     step = np.zeros(runs, dtype=np.int64)
     final = np.zeros((runs, 8))
-    kernel = K.run_batch if parallel and runs > 1 else K.run_serial
-    kernel(
+    args = (
         packed.ints, packed.dists, packed.floats, packed.programs, log_every, series, metrics,
         status, step, final,
     )  # fmt: skip
+    if parallel and runs > 1:
+        with _POOL_LOCK:
+            K.run_batch(*args)
+    else:
+        K.run_serial(*args)
     return series, metrics, status, step, final
 
 
@@ -345,11 +353,24 @@ def _metrics_dict(row: np.ndarray, m: int, m_max: int, n: int, dt: float, observ
     }
 
 
-def _set_workers(workers: int | None) -> None:
+def _threads(workers: int | None) -> int:
+    """Threads for a batch: ``workers`` capped at numba's pool size (default: all of it)."""
     import numba
 
     limit = numba.config.NUMBA_NUM_THREADS
-    numba.set_num_threads(limit if workers is None else max(1, min(int(workers), limit)))
+    return limit if workers is None else max(1, min(int(workers), limit))
+
+
+def _run_packed(packed: PackedRuns, workers: int | None, log_every: int, n_log: int):
+    """Run a batch on ``workers`` threads; one worker runs on the calling thread."""
+    import numba
+
+    threads = _threads(workers)
+    if threads == 1:
+        return _execute(packed, log_every, n_log, parallel=False)
+    with _POOL_LOCK:
+        numba.set_num_threads(threads)
+    return _execute(packed, log_every, n_log)
 
 
 def batch_metrics(
@@ -364,15 +385,15 @@ def batch_metrics(
     Parameters
     ----------
     loops : the runs; any mix of the supported components.
-    workers : threads (``numba.set_num_threads``); default all of numba's threads.
+    workers : threads (``numba.set_num_threads``); default all of numba's threads. With 1, the
+        batch runs on the calling thread (safe to call from several threads at once).
     """
     from .batch import diverged_metrics
 
     packed = pack(loops)
     if len(packed) == 0:
         return []
-    _set_workers(workers)
-    _, metrics, status, step, final = _execute(packed, 0, 0)
+    _, metrics, status, step, final = _run_packed(packed, workers, 0, 0)
     out = []
     for r, loop in enumerate(packed.loops):
         if status[r] == K.STATUS_DIVERGED:
@@ -409,8 +430,7 @@ def batch_series(
         raise ValueError("every must be a positive number of steps")
     packed = pack(loops)
     n_log = -(-int(packed.steps.max(initial=0)) // every)
-    _set_workers(workers)
-    series, metrics, status, step, final = _execute(packed, every, n_log)
+    series, metrics, status, step, final = _run_packed(packed, workers, every, n_log)
     out = []
     for r, loop in enumerate(packed.loops):
         if status[r] == K.STATUS_DIVERGED:
