@@ -221,13 +221,13 @@ def disturbance_figure(trace: Trace, title: str) -> Figure:
         axes = fig.subplots(4, 2, sharex=True, width_ratios=(1.6, 1.0))
         for i, axis in enumerate(AXES):
             left, right = axes[i]
-            left.plot(r.t, r.tau_L[:, i], color=style.TRUTH_COLOR, lw=1.6, label=r"true $\tau_L$")
+            left.plot(r.t, r.tau_L[:, i], color=style.TRUTH_COLOR, lw=3.2, label=r"true $\tau_L$")
             left.plot(r.t, r.tau_hat_L[:, i], color=trace.color, lw=1.1, ls="--",
                       label=r"NDO estimate $\hat\tau_L$")
             left.set_ylabel(style.FORCE_LABELS[axis])
             err = r.tau_hat_L[:, i] - r.tau_L[:, i]
             right.plot(r.t, err, color=trace.color, lw=0.9)
-            right.axhline(0.0, color="#000000", lw=0.6)
+            right.axhline(0.0, color="#000000", lw=0.6, zorder=0)
             rms = float(np.sqrt(np.mean(err**2)))
             unit = "N m" if axis == "psi" else "N"
             right.set_title(f"RMS {rms:.3g} {unit}", fontsize=9, loc="right")
@@ -243,7 +243,7 @@ def disturbance_figure(trace: Trace, title: str) -> Figure:
             ax.set_xlabel("time t [s]")
         _time_axis(axes[-1, 0], [trace])
         handles = [
-            Line2D([], [], color=style.TRUTH_COLOR, lw=1.6, label=r"true $\tau_L$"),
+            Line2D([], [], color=style.TRUTH_COLOR, lw=3.2, label=r"true $\tau_L$"),
             Line2D([], [], color=trace.color, lw=1.4, ls="--",
                    label=rf"NDO estimate $\hat\tau_L$ ({trace.label})"),
         ]

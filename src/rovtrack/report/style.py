@@ -39,7 +39,7 @@ EXTRA_COLORS: tuple[str, ...] = (
 #: The desired path / reference signals.
 REFERENCE_COLOR = "#000000"
 #: The true lumped disturbance in the observer figures.
-TRUTH_COLOR = "#333333"
+TRUTH_COLOR = "#A0A0A0"
 #: Thrust limits.
 LIMIT_COLOR = "#B2182B"
 #: Shading of saturated stretches.
