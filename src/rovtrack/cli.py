@@ -174,7 +174,8 @@ def reproduce(
     """Run the paper's comparison (scenarios A and B x DSMC, STDSMC, NDO-STDSMC).
 
     Prints Tables 3 and 4 beside ours and writes DIR/metrics.json as
-    {"A": {"dsmc": M, "stdsmc": M, "ndo-stdsmc": M}, "B": {...}} plus every run's files.
+    {"A": {"dsmc": M, "stdsmc": M, "ndo-stdsmc": M}, "B": {...}} plus every run's files,
+    then the paper's figures in DIR/figures/ and the self-contained DIR/report.html.
     """
     from .runs import reproduce as reproduce_runs
     from .runs import reproduction_runs
