@@ -424,8 +424,8 @@ def run_one(header, dists, floats, programs, log_every, series, metrics, final):
     est = np.zeros(4)
     int_eta_e, int_v_e, int_sign = np.zeros(4), np.zeros(4), np.zeros(4)
     n_c, n_o, n_n, n_p, part = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
-    k1e, k1n, k2e, k2n = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
-    k3e, k3n, k4e, k4n = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
+    ke, kn = np.zeros((4, 4)), np.zeros((4, 4))  # RK4 slopes k1..k4 of eta and nu
+    k1e, k1n = ke[0], kn[0]
     se, sn, td_stage, rate = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
     u_cmd, u, u_prev = np.zeros(m), np.zeros(m), np.zeros(m)
     sat = np.zeros(m, dtype=np.bool_)
@@ -557,31 +557,20 @@ def run_one(header, dists, floats, programs, log_every, series, metrics, final):
             int_v_e[i] = int_v_e[i] + dt * v_e[i]
             int_sign[i] = int_sign[i] + dt * sign(s_n[i])
             v_c_prev[i] = v_c[i]
-        # 6. plant: classic RK4, tau_T held (vehicle/dynamics.py, rk4_step)
+        # 6. plant: classic RK4, tau_T held (vehicle/dynamics.py, rk4_step); stage 1 is above.
+        # Stages 2-4 start from eta + a k_prev with a = dt/2, dt/2, dt at t + a.
+        for stage in range(1, 4):
+            a = h if stage < 3 else dt
+            for i in range(4):
+                se[i] = eta[i] + a * ke[stage - 1, i]
+                sn[i] = nu[i] + a * kn[stage - 1, i]
+            state_derivative(
+                plant, dists, d0, nd, floats, t + a, se, sn, math.cos(se[3]), math.sin(se[3]),
+                tau_t, td_stage, n_p, part, memo, ke[stage], kn[stage],
+            )  # fmt: skip
         for i in range(4):
-            se[i] = eta[i] + h * k1e[i]
-            sn[i] = nu[i] + h * k1n[i]
-        state_derivative(
-            plant, dists, d0, nd, floats, t + h, se, sn, math.cos(se[3]), math.sin(se[3]), tau_t,
-            td_stage, n_p, part, memo, k2e, k2n,
-        )  # fmt: skip
-        for i in range(4):
-            se[i] = eta[i] + h * k2e[i]
-            sn[i] = nu[i] + h * k2n[i]
-        state_derivative(
-            plant, dists, d0, nd, floats, t + h, se, sn, math.cos(se[3]), math.sin(se[3]), tau_t,
-            td_stage, n_p, part, memo, k3e, k3n,
-        )  # fmt: skip
-        for i in range(4):
-            se[i] = eta[i] + dt * k3e[i]
-            sn[i] = nu[i] + dt * k3n[i]
-        state_derivative(
-            plant, dists, d0, nd, floats, t + dt, se, sn, math.cos(se[3]), math.sin(se[3]), tau_t,
-            td_stage, n_p, part, memo, k4e, k4n,
-        )  # fmt: skip
-        for i in range(4):
-            eta[i] = eta[i] + (dt / 6.0) * (k1e[i] + 2.0 * k2e[i] + 2.0 * k3e[i] + k4e[i])
-            nu[i] = nu[i] + (dt / 6.0) * (k1n[i] + 2.0 * k2n[i] + 2.0 * k3n[i] + k4n[i])
+            eta[i] = eta[i] + (dt / 6.0) * (ke[0, i] + 2.0 * ke[1, i] + 2.0 * ke[2, i] + ke[3, i])
+            nu[i] = nu[i] + (dt / 6.0) * (kn[0, i] + 2.0 * kn[1, i] + 2.0 * kn[2, i] + kn[3, i])
         if diverged(eta, nu, floats, b):
             for i in range(4):
                 final[i] = eta[i]
