@@ -156,9 +156,7 @@ def test_each_disturbance_alone(scenarios, disturbance):
 
 def test_bitwise_identical_short_run(scenarios):
     """Same operations in the same order: the first steps agree to the last bit."""
-    loop = _loop(
-        scenarios, "scenario-a", "ndo-stdsmc", steps=300, disturbance=_mixed_disturbance()
-    )
+    loop = _loop(scenarios, "scenario-a", "ndo-stdsmc", steps=300, disturbance=_mixed_disturbance())
     python, compiled = simulate(loop), simulate_compiled(loop)
     for name in SERIES:
         np.testing.assert_array_equal(getattr(compiled, name), getattr(python, name), name)

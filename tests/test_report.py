@@ -38,7 +38,7 @@ def _short_scenario(directory: Path, builtin: str, duration: float) -> Path:
     text = builtin_path(builtin).read_text(encoding="utf-8")
     text, n = re.subn(r"(?m)^duration\s*=.*$", f"duration = {duration}", text)
     assert n == 1
-    text = re.sub(r'(?m)^name\s*=.*$', f'name = "{builtin}-short"', text, count=1)
+    text = re.sub(r"(?m)^name\s*=.*$", f'name = "{builtin}-short"', text, count=1)
     path = directory / f"{builtin}-short.toml"
     path.write_text(text, encoding="utf-8")
     return path
@@ -101,8 +101,11 @@ def test_each_controller_has_its_colour_in_every_figure(repro_dir):
     traces = make_traces(runs)
     assert [t.label for t in traces] == ["DSMC", "STDSMC", "NDO-STDSMC"]
     expected = {style.CONTROLLER_COLORS[k].lower() for k in PAPER_CONTROLLERS}
-    for fig in (figures.errors_figure(traces, "e"), figures.thrusters_figure(traces, "t"),
-                figures.trajectory_figure(traces, "p")):
+    for fig in (
+        figures.errors_figure(traces, "e"),
+        figures.thrusters_figure(traces, "t"),
+        figures.trajectory_figure(traces, "p"),
+    ):
         used = {to_hex(line.get_color()) for ax in fig.axes for line in ax.get_lines()}
         assert expected <= {c.lower() for c in used}
     thr = figures.thrusters_figure(traces, "t")
@@ -153,18 +156,34 @@ def test_plot_writes_every_figure(repro_dir):
 
 
 def test_plot_headless_without_display(repro_dir, tmp_path):
-    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY",
-                                                            "MPLBACKEND")}
+    env = {
+        k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "MPLBACKEND")
+    }
     out = tmp_path / "figs"
     proc = subprocess.run(
-        [sys.executable, "-m", "rovtrack.cli", "plot", str(_b_run(repro_dir, "dsmc")),
-         "--out", str(out), "--vector", "svg"],
-        env=env, capture_output=True, text=True, timeout=120,
+        [
+            sys.executable,
+            "-m",
+            "rovtrack.cli",
+            "plot",
+            str(_b_run(repro_dir, "dsmc")),
+            "--out",
+            str(out),
+            "--vector",
+            "svg",
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert proc.returncode == 0, proc.stderr
     # no observer in a DSMC run: four figures
     assert sorted(p.stem for p in out.glob("*.png")) == [
-        "chattering", "errors", "paths", "thrusters"
+        "chattering",
+        "errors",
+        "paths",
+        "thrusters",
     ]
     assert all(_nonempty(p) for p in out.glob("*.svg")) and len(list(out.glob("*.svg"))) == 4
 
@@ -197,8 +216,23 @@ def test_run_figures_library_api(repro_dir, tmp_path):
 def test_compare_overlays_runs(repro_dir, tmp_path):
     dirs = [str(_b_run(repro_dir, k)) for k in PAPER_CONTROLLERS]
     out = tmp_path / "cmp"
-    res = runner.invoke(app, ["compare", *dirs, "--out", str(out), "--vector", "svg",
-                              "--label", "one", "--label", "two", "--label", "three"])
+    res = runner.invoke(
+        app,
+        [
+            "compare",
+            *dirs,
+            "--out",
+            str(out),
+            "--vector",
+            "svg",
+            "--label",
+            "one",
+            "--label",
+            "two",
+            "--label",
+            "three",
+        ],
+    )
     assert res.exit_code == 0, res.output
     for stem in ("paths", "errors", "observer", "thrusters", "chattering"):
         assert _nonempty(out / f"{stem}.png") and _nonempty(out / f"{stem}.svg")
@@ -223,10 +257,18 @@ def test_compare_errors(repro_dir, tmp_path):
 
 
 EXPECTED_STEMS = [
-    "fig04_paths_a", "fig05_errors_a", "fig06_observer_a", "fig07_thrusters_a",
-    "chattering_a", "table3_rmse_a",
-    "fig08_paths_b", "fig09_errors_b", "fig11_observer_b", "fig10_thrusters_b",
-    "chattering_b", "table4_rmse_b",
+    "fig04_paths_a",
+    "fig05_errors_a",
+    "fig06_observer_a",
+    "fig07_thrusters_a",
+    "chattering_a",
+    "table3_rmse_a",
+    "fig08_paths_b",
+    "fig09_errors_b",
+    "fig11_observer_b",
+    "fig10_thrusters_b",
+    "chattering_b",
+    "table4_rmse_b",
 ]
 
 
@@ -240,8 +282,9 @@ def report_page(repro_dir, tmp_path_factory) -> tuple[Path, str, str]:
 
     import rovtrack.runs
 
-    def fake_reproduce(out_dir, engine=None, timeseries_format="parquet", on_run_done=None,
-                       pairs=None):
+    def fake_reproduce(
+        out_dir, engine=None, timeseries_format="parquet", on_run_done=None, pairs=None
+    ):
         shutil.copytree(repro_dir / "runs", Path(out_dir) / "runs")
         table = json.loads((repro_dir / "metrics.json").read_text())
         for label in table:
@@ -283,12 +326,21 @@ def test_report_has_provenance_tables_and_captions(repro_dir, report_page):
         assert commit in report_page
     # the scenario files used, embedded verbatim (HTML-escaped)
     for builtin, duration in SHORT.values():
-        assert f'name = &quot;{builtin}-short&quot;' in report_page
+        assert f"name = &quot;{builtin}-short&quot;" in report_page
         assert f"duration = {duration}" in report_page
     date = json.loads((repro_dir / "runs/A/dsmc/run.json").read_text())["provenance"]["date"]
     assert date in report_page
-    for text in ("Table 3", "Table 4", "Fig. 4", "Fig. 7", "Fig. 11", "70–90 s", "paper",
-                 "HaiMa-like", "claims"):
+    for text in (
+        "Table 3",
+        "Table 4",
+        "Fig. 4",
+        "Fig. 7",
+        "Fig. 11",
+        "70–90 s",
+        "paper",
+        "HaiMa-like",
+        "claims",
+    ):
         assert text in report_page, text
     # the paper's own Table 3 value next to ours
     assert "0.09305" in report_page

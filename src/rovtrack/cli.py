@@ -161,9 +161,9 @@ def _comparison_table(label: str, ours: dict) -> Table:
 
 @app.command()
 def reproduce(
-    out_dir: Annotated[
-        Path, typer.Option("--out", help="Output directory.")
-    ] = Path("results/paper"),
+    out_dir: Annotated[Path, typer.Option("--out", help="Output directory.")] = Path(
+        "results/paper"
+    ),
     engine: EngineOpt = None,
     timeseries_format: FormatOpt = "parquet",
     report: Annotated[
@@ -183,14 +183,17 @@ def reproduce(
     _check_choice(engine, _engines(), "--engine")
     _check_choice(timeseries_format, ["parquet", "csv"], "--format")
     pairs = reproduction_runs()
-    with _errors(), Progress(
-        TextColumn("[progress.description]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=err,
-        transient=False,
-    ) as progress:
+    with (
+        _errors(),
+        Progress(
+            TextColumn("[progress.description]{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeElapsedColumn(),
+            console=err,
+            transient=False,
+        ) as progress,
+    ):
         task = progress.add_task("reproducing the paper", total=len(pairs))
 
         def done(label: str, kind: str) -> None:
@@ -220,7 +223,8 @@ def check(scenario: ScenarioArg) -> None:
         sc = load_scenario(scenario)
     out.print(
         f"{sc.source}: ok — {sc.name}, {sc.steps} steps of {sc.dt} s, trajectory "
-        f"{sc.trajectory.kind}, {len(sc.disturbances)} disturbance(s), controller {sc.controller_kind}"
+        f"{sc.trajectory.kind}, {len(sc.disturbances)} disturbance(s), "
+        f"controller {sc.controller_kind}"
     )
 
 

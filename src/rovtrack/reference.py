@@ -72,7 +72,9 @@ class PaperA:
 
     kind = "paper-a"
     _TIMES = np.array([0.0, 40.0, 60.0, 100.0, 120.0, 160.0])
-    _XY = np.array([[0.0, 10.0], [20.0, 10.0], [20.0, 0.0], [0.0, 0.0], [0.0, -10.0], [20.0, -10.0]])
+    _XY = np.array(
+        [[0.0, 10.0], [20.0, 10.0], [20.0, 0.0], [0.0, 0.0], [0.0, -10.0], [20.0, -10.0]]
+    )
     _PSI = np.array([0.0, -math.pi / 2, -math.pi, -math.pi / 2, 0.0])
 
     def __init__(self) -> None:
@@ -94,7 +96,7 @@ class PaperA:
 
 
 class PaperB:
-    """Scenario B's trajectory, this project's design (SPEC §3.2; the paper's ref. [11] is unavailable).
+    """Scenario B's trajectory, this project's design (SPEC §3.2; the paper's is unavailable).
 
     Fixed depth and yaw on 0-50 s, fixed height over a sinusoidal seabed sideways on 50-100 s,
     reversed heading at fixed depth on 100-160 s. ``k = 0.1 pi``.

@@ -105,8 +105,10 @@ def _run_provenance(groups: Mapping[str, Mapping[str, LoadedRun]]) -> list[tuple
         ("git commit", ", ".join(commits)),
         ("runs dated", f"{dates[0]} … {dates[-1]}" if dates else "unknown"),
         ("simulation engine", ", ".join(engines)),
-        ("python / platform", f"{provs[0].get('python')} / {provs[0].get('platform')}"
-         if provs else "unknown"),
+        (
+            "python / platform",
+            f"{provs[0].get('python')} / {provs[0].get('platform')}" if provs else "unknown",
+        ),
         ("dependencies", ", ".join(f"{k} {v}" for k, v in deps.items() if v)),
     ]
     return items
@@ -135,8 +137,12 @@ def _scenario_files(
             where = r.path / "scenario.toml"
             if base is not None:
                 where = Path(os.path.relpath(where, base))
-            files.append((f"{r.scenario} — {Path(str(source)).name} (copy: {where.as_posix()})",
-                          r.scenario_text))
+            files.append(
+                (
+                    f"{r.scenario} — {Path(str(source)).name} (copy: {where.as_posix()})",
+                    r.scenario_text,
+                )
+            )
     return files
 
 
@@ -146,8 +152,9 @@ def _scenario_section(
     kinds = list(runs)
     names = make_traces(list(runs.values()))
     table = PAPER_TABLES.get(label)
-    rows = comparison_rows({k: r.metrics for k, r in runs.items()}, PAPER_MEAN.get(label),
-                           PAPER_RMSE.get(label), kinds)
+    rows = comparison_rows(
+        {k: r.metrics for k, r in runs.items()}, PAPER_MEAN.get(label), PAPER_RMSE.get(label), kinds
+    )
     parts = [
         f'<section id="scenario-{label.lower()}"><h2>{H.esc(SCENARIO_TITLES.get(label, label))}'
         "</h2>",
@@ -155,13 +162,16 @@ def _scenario_section(
         '<p class="lead">Grey: the paper\'s numbers; black: ours (bold: the smallest RMSE of '
         "the row). Errors are η_d − η; x, y, z in m, ψ in rad. Equal values are not expected "
         "(see the differences above); the ordering and the magnitudes are the comparison.</p>",
-        H.comparison_table_html(f"Table {table} — scenario {label}",
-                                [t.label for t in names], rows),
+        H.comparison_table_html(
+            f"Table {table} — scenario {label}", [t.label for t in names], rows
+        ),
         "<h3>Further metrics (rovtrack only)</h3>",
         H.simple_table_html(
             ["metric", *[t.label for t in names]],
-            [(name, *vals) for name, vals in extra_metric_rows(
-                {k: r.metrics for k, r in runs.items()})],
+            [
+                (name, *vals)
+                for name, vals in extra_metric_rows({k: r.metrics for k, r in runs.items()})
+            ],
         ),
     ]
     parts += [H.figure_html(f, base) for f in figs]
@@ -201,8 +211,9 @@ def reproduction_html(
         '<p class="lead">Each row is a sentence of the paper\'s §4 about a figure or table, '
         "turned into a comparison of our numbers. The thresholds are this report's reading "
         "of the paper's words.</p>",
-        H.claims_table_html(claims) if claims else "<p>No claims could be checked (runs "
-        "missing).</p>",
+        H.claims_table_html(claims)
+        if claims
+        else "<p>No claims could be checked (runs missing).</p>",
         "</section>",
         '<section id="differences"><h2>Why our numbers differ from the paper\'s</h2>'
         '<p class="lead">rovtrack implements the paper as pinned down by its SPEC; where the '
@@ -216,15 +227,23 @@ def reproduction_html(
     for label, runs in groups.items():
         for kind, r in runs.items():
             m = r.metrics
-            run_rows.append((f"{label} / {kind}", r.scenario, r.info.get("engine") or "—",
-                             m.get("steps"), fmt_number(m.get("duration")),
-                             r.info.get("provenance", {}).get("date", "—")))
+            run_rows.append(
+                (
+                    f"{label} / {kind}",
+                    r.scenario,
+                    r.info.get("engine") or "—",
+                    m.get("steps"),
+                    fmt_number(m.get("duration")),
+                    r.info.get("provenance", {}).get("date", "—"),
+                )
+            )
     body += [
         '<section id="provenance"><h2>Provenance</h2>',
         H.provenance_html(_run_provenance(groups) + _report_provenance()),
         "<h3>Runs</h3>",
-        H.simple_table_html(["run", "scenario", "engine", "steps", "duration [s]", "date"],
-                            run_rows, left=3),
+        H.simple_table_html(
+            ["run", "scenario", "engine", "steps", "duration [s]", "date"], run_rows, left=3
+        ),
         "<h3>Scenario files used</h3>",
         H.scenario_files_html(_scenario_files(groups, base)),
         "</section>",
@@ -322,8 +341,11 @@ def comparison_metrics(plan: Plan) -> tuple[list[str], list[list[str]]]:
                 [label, r.scenario, r.controller]
                 + [fmt_number(m["rmse"][a]) for a in AXES]
                 + [fmt_number(m["mean"][a]) for a in AXES]
-                + [f"{m['chattering']['tv_mean'] / 1000:.1f}",
-                   f"{100 * sum(sat) / len(sat):.1f}", f"{m['effort'] / 1000:.0f}"]
+                + [
+                    f"{m['chattering']['tv_mean'] / 1000:.1f}",
+                    f"{100 * sum(sat) / len(sat):.1f}",
+                    f"{m['effort'] / 1000:.0f}",
+                ]
             )
     return header, rows
 
@@ -331,18 +353,26 @@ def comparison_metrics(plan: Plan) -> tuple[list[str], list[list[str]]]:
 def _metrics_csv(plan: Plan) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["run", "path", "scenario", "controller"]
-               + [f"rmse_{a}" for a in AXES] + [f"mean_{a}" for a in AXES]
-               + ["tv_mean", "saturation_mean", "effort"])
+    w.writerow(
+        ["run", "path", "scenario", "controller"]
+        + [f"rmse_{a}" for a in AXES]
+        + [f"mean_{a}" for a in AXES]
+        + ["tv_mean", "saturation_mean", "effort"]
+    )
     for group in plan.groups.values():
         for label, r in group.items():
             m = r.metrics
             sat = m.get("saturation") or [0.0]
-            w.writerow([label, str(r.path), r.scenario, r.controller]
-                       + [repr(float(m["rmse"][a])) for a in AXES]
-                       + [repr(float(m["mean"][a])) for a in AXES]
-                       + [repr(float(m["chattering"]["tv_mean"])),
-                          repr(sum(sat) / len(sat)), repr(float(m["effort"]))])
+            w.writerow(
+                [label, str(r.path), r.scenario, r.controller]
+                + [repr(float(m["rmse"][a])) for a in AXES]
+                + [repr(float(m["mean"][a])) for a in AXES]
+                + [
+                    repr(float(m["chattering"]["tv_mean"])),
+                    repr(sum(sat) / len(sat)),
+                    repr(float(m["effort"])),
+                ]
+            )
     return buf.getvalue()
 
 
@@ -360,11 +390,18 @@ def write_comparison(
     figs = render(plan.jobs, out_dir, vector, on_figure)
     write_text(out_dir / "metrics.csv", _metrics_csv(plan))
     header, rows = comparison_metrics(plan)
-    (name, group), = plan.groups.items()
+    ((name, group),) = plan.groups.items()
     runs = list(group.values())
-    run_rows = [(label, str(r.path), r.info.get("engine") or "—",
-                 r.info.get("provenance", {}).get("git_commit") or "—",
-                 r.info.get("provenance", {}).get("date", "—")) for label, r in group.items()]
+    run_rows = [
+        (
+            label,
+            str(r.path),
+            r.info.get("engine") or "—",
+            r.info.get("provenance", {}).get("git_commit") or "—",
+            r.info.get("provenance", {}).get("date", "—"),
+        )
+        for label, r in group.items()
+    ]
     files, seen = [], set()
     for label, r in group.items():
         if r.scenario_text is not None and r.scenario_text not in seen:
@@ -382,18 +419,24 @@ def write_comparison(
         + "</section>"
         + '<section id="provenance"><h2>Provenance</h2>'
         + H.provenance_html(_run_provenance({name: group}) + _report_provenance())
-        + H.simple_table_html(["run", "directory", "engine", "git commit", "date"], run_rows,
-                              left=5)
-        + "<h3>Scenario files used</h3>" + H.scenario_files_html(files)
+        + H.simple_table_html(
+            ["run", "directory", "engine", "git commit", "date"], run_rows, left=5
+        )
+        + "<h3>Scenario files used</h3>"
+        + H.scenario_files_html(files)
         + "</section>"
     )
     header_html = (
         f"<h1>rovtrack — comparison: {H.esc(name)}</h1>"
         f"<p>{len(runs)} run(s): {H.esc(', '.join(group))}</p>"
     )
-    text = H.page(f"rovtrack — comparison: {name}", header_html,
-                  [("metrics", "Metrics"), ("figures", "Figures"), ("provenance", "Provenance")],
-                  body, "Generated by rovtrack. Self-contained: figures are embedded.")
+    text = H.page(
+        f"rovtrack — comparison: {name}",
+        header_html,
+        [("metrics", "Metrics"), ("figures", "Figures"), ("provenance", "Provenance")],
+        body,
+        "Generated by rovtrack. Self-contained: figures are embedded.",
+    )
     target = out_dir / "compare.html"
     write_text(target, text)
     return target

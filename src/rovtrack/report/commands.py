@@ -34,8 +34,11 @@ def _check_vector(console: Console, vector: str) -> None:
     from .render import VECTOR_FORMATS
 
     if vector not in VECTOR_FORMATS:
-        raise _fail(console, f"--vector: unknown value {vector!r} (expected one of: "
-                    f"{', '.join(VECTOR_FORMATS)})", EXIT_BAD_INPUT)
+        raise _fail(
+            console,
+            f"--vector: unknown value {vector!r} (expected one of: {', '.join(VECTOR_FORMATS)})",
+            EXIT_BAD_INPUT,
+        )
 
 
 def _progress(console: Console) -> Progress:
@@ -82,7 +85,9 @@ def reproduction_figures(out_dir: Path, err: Console, vector: str = "pdf") -> Pa
 
     plan = plan_reproduction(out_dir)
     return _draw(
-        err, len(plan.jobs), "drawing figures",
+        err,
+        len(plan.jobs),
+        "drawing figures",
         lambda cb: write_reproduction_report(plan, out_dir, vector, cb),
     )
 
@@ -95,8 +100,8 @@ def register(app: typer.Typer) -> None:
     @app.command()
     def plot(
         run_dir: Annotated[
-            Path, typer.Argument(help="A run directory written by `rovtrack run`.",
-                                 show_default=False)
+            Path,
+            typer.Argument(help="A run directory written by `rovtrack run`.", show_default=False),
         ],
         out_dir: Annotated[
             Path | None,
@@ -114,19 +119,28 @@ def register(app: typer.Typer) -> None:
             raise _fail(err, f"{exc}{_not_a_run_hint(run_dir)}", EXIT_BAD_INPUT) from None
         target = out_dir or Path(run_dir) / "figures"
         try:
-            figs = _draw(err, len(plan.jobs), "drawing figures",
-                         lambda cb: write_run_figures(plan, target, vector, cb))
+            figs = _draw(
+                err,
+                len(plan.jobs),
+                "drawing figures",
+                lambda cb: write_run_figures(plan, target, vector, cb),
+            )
         except RovtrackError as exc:
             raise _fail(err, str(exc), 1) from None
-        out.print(f"{len(figs)} figures ({len(figs) * 2} files) -> {target}",
-                  highlight=False, markup=False)
+        out.print(
+            f"{len(figs)} figures ({len(figs) * 2} files) -> {target}",
+            highlight=False,
+            markup=False,
+        )
 
     @app.command()
     def compare(
         run_dirs: Annotated[
             list[Path],
-            typer.Argument(help="Run directories to overlay (e.g. three controllers on one "
-                           "scenario).", show_default=False),
+            typer.Argument(
+                help="Run directories to overlay (e.g. three controllers on one scenario).",
+                show_default=False,
+            ),
         ],
         out_dir: Annotated[
             Path | None,
@@ -134,8 +148,11 @@ def register(app: typer.Typer) -> None:
         ] = None,
         label: Annotated[
             list[str] | None,
-            typer.Option("--label", help="Legend label of each run, in order (repeat the "
-                         "option once per run). Default: the controller name."),
+            typer.Option(
+                "--label",
+                help="Legend label of each run, in order (repeat the "
+                "option once per run). Default: the controller name.",
+            ),
         ] = None,
         vector: VectorOpt = "pdf",
     ) -> None:
@@ -155,14 +172,19 @@ def register(app: typer.Typer) -> None:
             raise _fail(err, str(exc), EXIT_BAD_INPUT) from None
         target = out_dir or default_compare_dir(run_dirs)
         try:
-            page = _draw(err, len(plan.jobs), "drawing figures",
-                         lambda cb: write_comparison(plan, target, vector, cb))
+            page = _draw(
+                err,
+                len(plan.jobs),
+                "drawing figures",
+                lambda cb: write_comparison(plan, target, vector, cb),
+            )
         except RovtrackError as exc:
             raise _fail(err, str(exc), 1) from None
         header, rows = comparison_metrics(plan)
         keep = [0, *range(3, 7), header.index("TV mean [kN]"), header.index("saturated [%]")]
-        table = Table(title="compared runs (all metrics: compare.html, metrics.csv)",
-                      title_justify="left")
+        table = Table(
+            title="compared runs (all metrics: compare.html, metrics.csv)", title_justify="left"
+        )
         for i in keep:
             table.add_column(escape(header[i]), justify="left" if i == 0 else "right")
         for row in rows:
@@ -173,8 +195,8 @@ def register(app: typer.Typer) -> None:
     @app.command()
     def report(
         out_dir: Annotated[
-            Path, typer.Argument(help="A directory written by `rovtrack reproduce`.",
-                                 show_default=False)
+            Path,
+            typer.Argument(help="A directory written by `rovtrack reproduce`.", show_default=False),
         ],
         vector: VectorOpt = "pdf",
     ) -> None:

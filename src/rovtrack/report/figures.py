@@ -128,8 +128,9 @@ def trajectory_figure(traces: Sequence[Trace], title: str) -> Figure:
         ax2.plot(ref[-1, 1], ref[-1, 0], "x", color=style.REFERENCE_COLOR, ms=7)
         handles += [
             Line2D([], [], marker="o", color="#555555", ls="none", label="vehicle start"),
-            Line2D([], [], marker="s", mfc="none", color="#000000", ls="none",
-                   label="reference start"),
+            Line2D(
+                [], [], marker="s", mfc="none", color="#000000", ls="none", label="reference start"
+            ),
             Line2D([], [], marker="x", color="#000000", ls="none", label="reference end"),
         ]
         ax3.set_xlabel("y (east) [m]")
@@ -178,8 +179,7 @@ def errors_figure(
             _mark_transitions(ax, marks)
             ax.axhline(0.0, color="#000000", lw=0.6)
             for tr, lw in zip(traces, _widths(len(traces), 1.5, 0.9), strict=True):
-                ax.plot(tr.result.t, tr.result.error[:, i], color=tr.color, lw=lw,
-                        label=tr.label)
+                ax.plot(tr.result.t, tr.result.error[:, i], color=tr.color, lw=lw, label=tr.label)
             ax.set_ylabel(style.ERROR_LABELS[axis])
         axes[-1].set_xlabel("time t [s]")
         _time_axis(axes[-1], traces)
@@ -222,8 +222,14 @@ def disturbance_figure(trace: Trace, title: str) -> Figure:
         for i, axis in enumerate(AXES):
             left, right = axes[i]
             left.plot(r.t, r.tau_L[:, i], color=style.TRUTH_COLOR, lw=3.2, label=r"true $\tau_L$")
-            left.plot(r.t, r.tau_hat_L[:, i], color=trace.color, lw=1.1, ls="--",
-                      label=r"NDO estimate $\hat\tau_L$")
+            left.plot(
+                r.t,
+                r.tau_hat_L[:, i],
+                color=trace.color,
+                lw=1.1,
+                ls="--",
+                label=r"NDO estimate $\hat\tau_L$",
+            )
             left.set_ylabel(style.FORCE_LABELS[axis])
             err = r.tau_hat_L[:, i] - r.tau_L[:, i]
             right.plot(r.t, err, color=trace.color, lw=0.9)
@@ -244,8 +250,14 @@ def disturbance_figure(trace: Trace, title: str) -> Figure:
         _time_axis(axes[-1, 0], [trace])
         handles = [
             Line2D([], [], color=style.TRUTH_COLOR, lw=3.2, label=r"true $\tau_L$"),
-            Line2D([], [], color=trace.color, lw=1.4, ls="--",
-                   label=rf"NDO estimate $\hat\tau_L$ ({trace.label})"),
+            Line2D(
+                [],
+                [],
+                color=trace.color,
+                lw=1.4,
+                ls="--",
+                label=rf"NDO estimate $\hat\tau_L$ ({trace.label})",
+            ),
         ]
         fig.legend(handles=handles, loc="outside lower center", ncol=2)
         fig.suptitle(title)
@@ -320,10 +332,22 @@ def thrusters_figure(
                     ax.set_ylabel(f"{names[j]}\n$u_{{{j + 1}}}$ [N]")
                 sat = 100.0 * float(r.saturated[:, j].mean())
                 if sat > 0:
-                    ax.text(0.995, 0.97, f"saturated {sat:.1f} %", transform=ax.transAxes,
-                            ha="right", va="top", fontsize=7.5, color=style.LIMIT_COLOR,
-                            bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none",
-                                  "alpha": 0.8})
+                    ax.text(
+                        0.995,
+                        0.97,
+                        f"saturated {sat:.1f} %",
+                        transform=ax.transAxes,
+                        ha="right",
+                        va="top",
+                        fontsize=7.5,
+                        color=style.LIMIT_COLOR,
+                        bbox={
+                            "boxstyle": "round,pad=0.15",
+                            "fc": "white",
+                            "ec": "none",
+                            "alpha": 0.8,
+                        },
+                    )
             axes[0, c].set_title(tr.label, color=tr.color, fontweight="bold")
             axes[-1, c].set_xlabel("time t [s]")
         _time_axis(axes[-1, 0], traces)
@@ -334,8 +358,13 @@ def thrusters_figure(
         if marks:
             handles.append(Line2D([], [], color="#999999", ls=":", label="reference changes"))
         if highlight is not None:
-            handles.append(Patch(color=style.HIGHLIGHT_COLOR, alpha=0.3,
-                                 label=highlight_label or f"{highlight[0]:g}–{highlight[1]:g} s"))
+            handles.append(
+                Patch(
+                    color=style.HIGHLIGHT_COLOR,
+                    alpha=0.3,
+                    label=highlight_label or f"{highlight[0]:g}–{highlight[1]:g} s",
+                )
+            )
         fig.legend(handles=handles, loc="outside lower center", ncol=len(handles))
         fig.suptitle(title)
     return fig
@@ -409,8 +438,13 @@ def chattering_figure(
         for i, tr in enumerate(traces):
             tv = total_variation(tr.result.u) / 1000.0
             x = np.arange(tv.size)
-            ax_bar.bar(x + (i - (len(traces) - 1) / 2) * width, tv, width, color=tr.color,
-                       label=f"{tr.label} (mean {tv.mean():.1f} kN)")
+            ax_bar.bar(
+                x + (i - (len(traces) - 1) / 2) * width,
+                tv,
+                width,
+                color=tr.color,
+                label=f"{tr.label} (mean {tv.mean():.1f} kN)",
+            )
         ax_bar.set_xticks(np.arange(m), [f"T{j + 1}" for j in range(m)])
         ax_bar.set_xlabel("thruster")
         ax_bar.set_ylabel("total variation $\\sum_k |u_j[k+1]-u_j[k]|$ [kN]")
@@ -423,8 +457,14 @@ def chattering_figure(
         for tr in traces:
             starts, rate = windowed_tv_rate(tr.result, window)
             positive.append(rate[rate > 0])
-            ax_time.stairs(rate, np.append(starts, starts[-1] + window), color=tr.color, lw=1.4,
-                           label=tr.label, baseline=None)
+            ax_time.stairs(
+                rate,
+                np.append(starts, starts[-1] + window),
+                color=tr.color,
+                lw=1.4,
+                label=tr.label,
+                baseline=None,
+            )
         pos = np.concatenate(positive) if positive else np.array([])
         if pos.size:
             ax_time.set_yscale("log")

@@ -87,8 +87,8 @@ def page(title: str, header: str, nav: Sequence[tuple[str, str]], body: str, foo
     """
     links = "".join(f'<a href="#{esc(a)}">{esc(t)}</a>' for a, t in nav)
     return (
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
-        "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
+        '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">\n'
         f"<title>{esc(title)}</title>\n<style>{CSS}</style>\n</head>\n<body>\n"
         f"<header>{header}</header>\n<nav>{links}</nav>\n<main>\n{body}\n</main>\n"
         f"<footer>{footer}</footer>\n</body>\n</html>\n"
@@ -120,20 +120,25 @@ def comparison_table_html(
         f'<th colspan="2">{esc(n)}</th>' for n in kinds_names
     )
     head2 = "".join("<th>paper</th><th>rovtrack</th>" for _ in kinds_names)
-    out = [f"<table><caption>{esc(caption)}</caption><thead><tr>{head1}</tr>"
-           f"<tr>{head2}</tr></thead><tbody>"]
+    out = [
+        f"<table><caption>{esc(caption)}</caption><thead><tr>{head1}</tr>"
+        f"<tr>{head2}</tr></thead><tbody>"
+    ]
     group = None
     for row in rows:
         if row["group"] != group:
             group = row["group"]
-            out.append(f'<tr class="group"><td colspan="{1 + 2 * len(kinds_names)}">'
-                       f"{esc(group)}</td></tr>")
+            out.append(
+                f'<tr class="group"><td colspan="{1 + 2 * len(kinds_names)}">{esc(group)}</td></tr>'
+            )
         cells = []
         for i, (p, o) in enumerate(row["cells"]):
             pc = "paper best" if row["best_paper"] == i and row["group"] == "RMSE" else "paper"
             oc = "best" if row["best_ours"] == i and row["group"] == "RMSE" else ""
-            cells.append(f'<td class="{pc}">{esc(fmt_number(p))}</td>'
-                         f'<td class="{oc}">{esc(fmt_number(o))}</td>')
+            cells.append(
+                f'<td class="{pc}">{esc(fmt_number(p))}</td>'
+                f'<td class="{oc}">{esc(fmt_number(o))}</td>'
+            )
         out.append(f'<tr><td class="name">{esc(row["axis"])}</td>{"".join(cells)}</tr>')
     out.append("</tbody></table>")
     return '<div class="tablewrap">' + "".join(out) + "</div>"
@@ -152,14 +157,18 @@ def simple_table_html(
         for i, h in enumerate(header)
     )
     body = "".join(
-        "<tr>" + "".join(
+        "<tr>"
+        + "".join(
             f'<td class="name">{esc(c)}</td>' if i < left else f"<td>{esc(c)}</td>"
             for i, c in enumerate(row)
-        ) + "</tr>"
+        )
+        + "</tr>"
         for row in rows
     )
-    return (f'<div class="tablewrap"><table>{cap}<thead><tr>{th}</tr></thead>'
-            f"<tbody>{body}</tbody></table></div>")
+    return (
+        f'<div class="tablewrap"><table>{cap}<thead><tr>{th}</tr></thead>'
+        f"<tbody>{body}</tbody></table></div>"
+    )
 
 
 _VERDICT_CLASS = {HOLDS: "v-holds", PARTLY: "v-partly", FAILS: "v-fails"}
@@ -180,16 +189,19 @@ def claims_table_html(claims: Sequence[Claim]) -> str:
         '<div class="tablewrap"><table><thead><tr><th class="name">scenario</th>'
         '<th class="name">paper</th>'
         '<th class="name">the paper says</th><th class="name">in rovtrack</th>'
-        '<th class="name">numbers</th></tr></thead><tbody>' + "".join(rows)
+        '<th class="name">numbers</th></tr></thead><tbody>'
+        + "".join(rows)
         + "</tbody></table></div>"
     )
 
 
 def provenance_html(items: Sequence[tuple[str, Any]]) -> str:
     """A definition list of provenance facts."""
-    return '<dl class="prov">' + "".join(
-        f"<dt>{esc(k)}</dt><dd>{esc(v)}</dd>" for k, v in items
-    ) + "</dl>"
+    return (
+        '<dl class="prov">'
+        + "".join(f"<dt>{esc(k)}</dt><dd>{esc(v)}</dd>" for k, v in items)
+        + "</dl>"
+    )
 
 
 def scenario_files_html(files: Sequence[tuple[str, str]]) -> str:

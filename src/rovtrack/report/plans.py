@@ -57,9 +57,7 @@ def run_figure_jobs(traces: Sequence[Trace], name: str) -> list[FigureJob]:
             f"Paths — {name} (cf. paper Figs. 4 / 8)",
             "Desired path (black, dashed) and the vehicle's path: 3-D view with depth increasing "
             "downwards, and plan view seen from above (north up, east right).",
-            lambda: figures.trajectory_figure(
-                traces, f"Paths — {name} (cf. paper Figs. 4 / 8)"
-            ),
+            lambda: figures.trajectory_figure(traces, f"Paths — {name} (cf. paper Figs. 4 / 8)"),
         ),
         FigureJob(
             "errors",

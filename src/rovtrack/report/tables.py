@@ -64,13 +64,15 @@ def comparison_rows(
                 p = (paper or {}).get(kind, {}).get(axis)
                 o = ours.get(kind, {}).get(key, {}).get(axis)
                 cells.append((p, o))
-            rows.append({
-                "group": group,
-                "axis": AXIS_NAMES[axis],
-                "cells": cells,
-                "best_paper": _best([c[0] for c in cells]),
-                "best_ours": _best([c[1] for c in cells]),
-            })
+            rows.append(
+                {
+                    "group": group,
+                    "axis": AXIS_NAMES[axis],
+                    "cells": cells,
+                    "best_paper": _best([c[0] for c in cells]),
+                    "best_ours": _best([c[1] for c in cells]),
+                }
+            )
     return rows
 
 
@@ -93,27 +95,39 @@ def extra_metric_rows(metrics: Mapping[str, Mapping[str, Any]]) -> list[tuple[st
         return out
 
     rows = [
-        ("chattering: mean total variation [kN]",
-         col(lambda m: f"{m['chattering']['tv_mean'] / 1000:.1f}")),
-        ("chattering: mean TV per second [N/s]",
-         col(lambda m: f"{m['chattering']['tv_per_second_mean']:.0f}")),
-        ("time at a thrust limit, mean over thrusters [%]",
-         col(lambda m: f"{100 * sum(m['saturation']) / len(m['saturation']):.1f}")),
+        (
+            "chattering: mean total variation [kN]",
+            col(lambda m: f"{m['chattering']['tv_mean'] / 1000:.1f}"),
+        ),
+        (
+            "chattering: mean TV per second [N/s]",
+            col(lambda m: f"{m['chattering']['tv_per_second_mean']:.0f}"),
+        ),
+        (
+            "time at a thrust limit, mean over thrusters [%]",
+            col(lambda m: f"{100 * sum(m['saturation']) / len(m['saturation']):.1f}"),
+        ),
         ("control effort Σ∫|u| dt [kN·s]", col(lambda m: f"{m['effort'] / 1000:.0f}")),
     ]
     for axis in AXES:
         unit = "rad" if axis == "psi" else "m"
         name = "ψ" if axis == "psi" else axis
-        rows.append((f"max |e_{name}| [{unit}]",
-                     col(lambda m, a=axis: fmt_number(m["max_abs_error"][a]))))
+        rows.append(
+            (f"max |e_{name}| [{unit}]", col(lambda m, a=axis: fmt_number(m["max_abs_error"][a])))
+        )
     for axis in AXES:
         unit = "N·m" if axis == "psi" else "N"
         name = "ψ" if axis == "psi" else axis
-        rows.append((
-            f"observer RMSE {name} [{unit}]",
-            col(lambda m, a=axis: "—" if m.get("observer_rmse") is None
-                else f"{m['observer_rmse'][a]:.1f}"),
-        ))
+        rows.append(
+            (
+                f"observer RMSE {name} [{unit}]",
+                col(
+                    lambda m, a=axis: (
+                        "—" if m.get("observer_rmse") is None else f"{m['observer_rmse'][a]:.1f}"
+                    )
+                ),
+            )
+        )
     return rows
 
 

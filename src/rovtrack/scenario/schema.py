@@ -21,7 +21,9 @@ NonNegativeNumber = Annotated[Number, Field(ge=0.0)]
 
 def _seven(values: list[float]) -> list[float]:
     if len(values) != 7:
-        raise ValueError(f"expected a list of 7 numbers (terms 1, X, Y, Z, X², Y², Z²), got {len(values)}")
+        raise ValueError(
+            f"expected a list of 7 numbers (terms 1, X, Y, Z, X², Y², Z²), got {len(values)}"
+        )
     return values
 
 
@@ -65,7 +67,9 @@ class VehicleSection(StrictModel):
 
     def overrides(self) -> dict[str, float]:
         return {
-            k: v for k, v in self.model_dump().items() if k not in ("preset", "file") and v is not None
+            k: v
+            for k, v in self.model_dump().items()
+            if k not in ("preset", "file") and v is not None
         }
 
 
@@ -183,8 +187,10 @@ class WaypointsTrajectory(StrictModel):
     @model_validator(mode="after")
     def _consistent(self) -> WaypointsTrajectory:
         if len(self.t) != len(self.eta):
-            raise ValueError(f"expected as many poses in eta as times in t ({len(self.t)}), got {len(self.eta)}")
-        if any(b <= a for a, b in zip(self.t, self.t[1:])):
+            raise ValueError(
+                f"expected as many poses in eta as times in t ({len(self.t)}), got {len(self.eta)}"
+            )
+        if any(b <= a for a, b in zip(self.t, self.t[1:], strict=False)):
             raise ValueError("expected strictly increasing times in t")
         return self
 
@@ -275,7 +281,8 @@ class ScenarioFile(StrictModel):
         steps = round(self.duration / self.dt)
         if steps < 1 or abs(steps * self.dt - self.duration) > 1e-9 * self.duration:
             raise ValueError(
-                f"expected duration ({self.duration} s) to be a whole number of steps dt ({self.dt} s)"
+                f"expected duration ({self.duration} s) to be a whole number of steps "
+                f"dt ({self.dt} s)"
             )
         return self
 
@@ -286,7 +293,9 @@ def validate_tagged(
     """Validate a ``kind``-tagged table against the model its tag names."""
     kind = data.get("kind")
     if kind is None:
-        raise ScenarioError(source, f"{path}.kind", f"missing required key (one of: {', '.join(models)})")
+        raise ScenarioError(
+            source, f"{path}.kind", f"missing required key (one of: {', '.join(models)})"
+        )
     if kind not in models:
         raise ScenarioError(
             source, f"{path}.kind", f"unknown kind {kind!r} (expected one of: {', '.join(models)})"
@@ -319,7 +328,8 @@ def parse_controller(data: dict[str, Any], source: str, path: str = "controller"
     kind = data.get("kind")
     if kind not in CONTROLLERS:
         raise ScenarioError(
-            source, f"{path}.kind",
+            source,
+            f"{path}.kind",
             f"unknown controller kind {kind!r} (expected one of: {', '.join(CONTROLLERS)})",
         )
     if kind not in TABLE2:  # a user-registered controller: its factory validates its own gains
@@ -328,7 +338,8 @@ def parse_controller(data: dict[str, Any], source: str, path: str = "controller"
     for name in model.gains():
         if name not in TABLE2[kind]:
             raise ScenarioError(
-                source, f"{path}.{name}",
+                source,
+                f"{path}.{name}",
                 f"not a gain of {kind} (expected one of: {', '.join(TABLE2[kind])})",
             )
     return model

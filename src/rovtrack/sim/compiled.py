@@ -373,9 +373,7 @@ def _run_packed(packed: PackedRuns, workers: int | None, log_every: int, n_log: 
     return _execute(packed, log_every, n_log)
 
 
-def batch_metrics(
-    loops: Sequence[ClosedLoop], workers: int | None = None
-) -> list[dict[str, Any]]:
+def batch_metrics(loops: Sequence[ClosedLoop], workers: int | None = None) -> list[dict[str, Any]]:
     """Metrics of every loop (``run_batch(..., engine="compiled")``), no time series kept.
 
     Each entry equals ``compute_metrics(simulate(loop))`` plus ``"diverged": False``, or
@@ -457,4 +455,3 @@ def batch_series(
     arrays["u"] = series[:, :, K.S_THRUSTERS + mm : K.S_THRUSTERS + 2 * mm].copy()
     arrays["t"] = (np.arange(n_log) * every)[None, :] * packed.dt[:, None]
     return out, arrays
-
