@@ -72,3 +72,31 @@ def test_user_controller_runs_from_a_scenario_file(pd_registered, write_scenario
     assert m["max_abs_error"]["x"] == pytest.approx(1.0)  # the initial offset
     result = simulate(loop)
     np.testing.assert_allclose(result.error[-1], 0.0, atol=5e-3)  # regulated to the waypoint
+
+
+def test_default_engine_falls_back_to_the_reference_loop_for_user_components(
+    pd_registered, write_scenario
+):
+    from rovtrack.errors import RovtrackError
+    from rovtrack.sim.batch import run_batch
+    from rovtrack.sim.engines import run_loop
+
+    scenario = load_scenario(
+        write_scenario(
+            """
+            name = "pd"
+            duration = 1.0
+            [trajectory]
+            kind = "paper-b"
+            [controller]
+            kind = "pd-test"
+            """
+        )
+    )
+    loop = scenario.build()
+    result = run_loop(loop)
+    assert result.meta["engine"] == "python"
+    assert run_batch([loop])[0] == {**compute_metrics(result), "diverged": False}
+    with pytest.raises(RovtrackError, match="python"):
+        run_loop(loop, engine="compiled")
+    assert run_loop(scenario.build("stdsmc")).meta["engine"] == "compiled"

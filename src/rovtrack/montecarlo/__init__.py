@@ -7,22 +7,31 @@ Modules, one job each: :mod:`.sampling` (a run's parameters from ``(seed, index)
 See docs/montecarlo.md.
 """
 
-from .campaign import CampaignOutcome, run_campaign
-from .plan import DEFAULT_CHUNK_SIZE, CampaignPlan, Case, run_chunk
-from .sampling import RunParameters, build_run, nominal_run, perturbed_scenario, sample_run
-from .table import CampaignError
+from __future__ import annotations
 
-__all__ = [
-    "DEFAULT_CHUNK_SIZE",
-    "CampaignError",
-    "CampaignOutcome",
-    "CampaignPlan",
-    "Case",
-    "RunParameters",
-    "build_run",
-    "nominal_run",
-    "perturbed_scenario",
-    "run_campaign",
-    "run_chunk",
-    "sample_run",
-]
+_EXPORTS: dict[str, str] = {
+    "CampaignError": "table",
+    "CampaignOutcome": "campaign",
+    "CampaignPlan": "plan",
+    "Case": "plan",
+    "DEFAULT_CHUNK_SIZE": "plan",
+    "RunParameters": "sampling",
+    "build_run": "sampling",
+    "nominal_run": "sampling",
+    "perturbed_scenario": "sampling",
+    "run_campaign": "campaign",
+    "run_chunk": "plan",
+    "sample_run": "sampling",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    """Import public names on first use: the CLI imports ``.commands`` without the heavy modules."""
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    return getattr(importlib.import_module(f"{__name__}.{module}"), name)

@@ -9,20 +9,25 @@
 - :mod:`.commands` — the ``plot``, ``compare`` and ``report`` CLI commands.
 """
 
-from .build import (
-    build_reproduction_report,
-    plan_reproduction,
-    plan_runs,
-    write_comparison,
-    write_reproduction_report,
-    write_run_figures,
-)
+from __future__ import annotations
 
-__all__ = [
-    "build_reproduction_report",
-    "plan_reproduction",
-    "plan_runs",
-    "write_comparison",
-    "write_reproduction_report",
-    "write_run_figures",
-]
+_EXPORTS: dict[str, str] = {
+    "build_reproduction_report": "build",
+    "plan_reproduction": "build",
+    "plan_runs": "build",
+    "write_comparison": "build",
+    "write_reproduction_report": "build",
+    "write_run_figures": "build",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    """Import public names on first use: the CLI imports ``.commands`` without the heavy modules."""
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    return getattr(importlib.import_module(f"{__name__}.{module}"), name)

@@ -58,7 +58,8 @@ def run_batch(
     Parameters
     ----------
     loops : the runs; they may differ in plant, gains, controller, disturbance, initial state.
-    engine : a key of :data:`BATCH_ENGINES`; default the fastest available.
+    engine : a key of :data:`BATCH_ENGINES`; default the compiled engine, or the Python loop
+        for loops it cannot run (named engines never fall back).
     workers : threads to spread the runs over (compiled engine); default all cores.
     """
     from .engines import DEFAULT_ENGINE
@@ -70,4 +71,11 @@ def run_batch(
         raise ValueError(
             f"unknown batch engine {name!r} (expected one of: {', '.join(BATCH_ENGINES)})"
         ) from None
+    if engine is None and name == "compiled":
+        from .compiled import UnsupportedByCompiledEngine
+
+        try:
+            return runner(loops, workers)
+        except UnsupportedByCompiledEngine:  # e.g. a user-defined controller: reference loop
+            return _python_batch(loops, workers)
     return runner(loops, workers)

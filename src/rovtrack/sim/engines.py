@@ -28,13 +28,26 @@ DEFAULT_ENGINE = "compiled"
 
 
 def run_loop(loop: ClosedLoop, engine: str | None = None) -> SimResult:
-    """Simulate ``loop`` with ``engine`` (default :data:`DEFAULT_ENGINE`)."""
+    """Simulate ``loop`` with ``engine``.
+
+    With ``engine=None`` the default engine runs the loop, unless the loop holds a component it
+    cannot run (e.g. a user-defined controller): then the Python reference loop does, and
+    ``result.meta["engine"]`` says which engine ran. Naming an engine never falls back.
+    """
     name = engine or DEFAULT_ENGINE
     try:
         runner = ENGINES[name]
     except KeyError:
         choices = ", ".join(ENGINES)
         raise ValueError(f"unknown engine {name!r} (expected one of: {choices})") from None
-    result = runner(loop)
+    if engine is None and name == "compiled":
+        from .compiled import UnsupportedByCompiledEngine
+
+        try:
+            result = runner(loop)
+        except UnsupportedByCompiledEngine:
+            name, result = "python", simulate(loop)
+    else:
+        result = runner(loop)
     result.meta["engine"] = name
     return result
