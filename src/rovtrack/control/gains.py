@@ -66,8 +66,12 @@ class SlidingModeGains:
 
 
 def _vec4(name: str, value) -> np.ndarray:
-    a = np.broadcast_to(np.asarray(value, dtype=float), (4,)).copy()
-    if not np.all(np.isfinite(a)) or np.any(a < 0):
+    a = np.array(value, dtype=float)
+    if a.ndim == 0:
+        a = np.full(4, float(a))
+    elif a.shape != (4,):
+        raise ValueError(f"gain {name} must be a number or 4 numbers, got {value}")
+    if not (np.isfinite(a).all() and (a >= 0).all()):
         raise ValueError(f"gain {name} must be finite and non-negative, got {value}")
     a.setflags(write=False)
     return a

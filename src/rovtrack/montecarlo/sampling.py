@@ -9,7 +9,7 @@ coefficients drawn for the same run.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -174,7 +174,7 @@ def perturbed_scenario(scenario: Scenario, params: RunParameters) -> Scenario:
     )
     initial = InitialSection.model_construct(eta=params.eta0.tolist(), nu=params.nu0.tolist())
     spec = scenario.spec.model_copy(update={"initial": initial})
-    return replace(scenario, spec=spec, disturbances=disturbances)
+    return scenario.replace(spec=spec, disturbances=disturbances)
 
 
 def build_run(

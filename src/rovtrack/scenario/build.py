@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
+from functools import cached_property
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -109,6 +111,16 @@ class Scenario:
             return self.controller.gains()
         return {k: v for k, v in self.controller.items() if k != "kind"}
 
+    @cached_property
+    def nominal_model(self) -> VehicleModel:
+        """The model the controllers and the observer know (M0, N0)."""
+        return VehicleModel.from_params(self.vehicle.params)
+
+    @cached_property
+    def allocator(self) -> PseudoInverseClipAllocator:
+        """Paper-mode allocation for this vehicle's thrusters (stateless, shared by every run)."""
+        return PseudoInverseClipAllocator(ThrusterConfig.from_vehicle(self.vehicle))
+
     def plant_vehicle(self, delta: float | np.ndarray | None = None) -> Vehicle:
         """The simulated vehicle: nominal coefficients × (1 + delta) (SPEC §2.3)."""
         d = self.spec.uncertainty.delta if delta is None else delta
@@ -130,7 +142,7 @@ class Scenario:
         """
         kind = controller or self.controller_kind
         all_gains = {**self.controller_gains(kind), **(gains or {})}
-        nominal = VehicleModel.from_params(self.vehicle.params)
+        nominal = self.nominal_model
         try:
             ctrl = build_controller(kind, nominal, self.dt, **all_gains)
         except (KeyError, ValueError) as exc:
@@ -138,7 +150,7 @@ class Scenario:
         return ClosedLoop(
             plant=VehicleModel.from_params(self.plant_vehicle(delta).params),
             nominal=nominal,
-            allocator=PseudoInverseClipAllocator(ThrusterConfig.from_vehicle(self.vehicle)),
+            allocator=self.allocator,
             controller=ctrl,
             trajectory=_trajectory(self.trajectory),
             disturbance=SumOfDisturbances([_disturbance(d) for d in self.disturbances]),
@@ -151,9 +163,15 @@ class Scenario:
 
     def with_controller(self, kind: str) -> Scenario:
         """A copy whose ``[controller]`` is ``kind`` with Table 2 gains."""
-        from dataclasses import replace
+        return self.replace(controller=parse_controller({"kind": kind}, self.source))
 
-        return replace(self, controller=parse_controller({"kind": kind}, self.source))
+    def replace(self, **changes: Any) -> Scenario:
+        """A copy with fields replaced; the derived vehicle objects are reused if the vehicle is."""
+        copy = dataclasses.replace(self, **changes)
+        if copy.vehicle is self.vehicle:
+            for name in ("nominal_model", "allocator"):
+                copy.__dict__[name] = getattr(self, name)  # computed once, on the original
+        return copy
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
