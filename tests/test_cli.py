@@ -76,3 +76,17 @@ def test_check_and_scenarios_commands():
     listing = runner.invoke(app, ["scenarios"])
     assert "scenario-a" in listing.output and "scenario-b" in listing.output
     assert runner.invoke(app, ["check", "scenario-a"]).exit_code == 0
+
+
+def test_cli_start_up_does_not_import_the_heavy_libraries():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, rovtrack.cli\n"
+        "heavy = [m for m in ('matplotlib', 'dask', 'distributed', 'numba', 'pandas') "
+        "if m in sys.modules]\n"
+        "print(','.join(heavy))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == ""

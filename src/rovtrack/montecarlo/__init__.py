@@ -9,6 +9,8 @@ See docs/montecarlo.md.
 
 from __future__ import annotations
 
+from .._lazy import lazy_exports
+
 _EXPORTS: dict[str, str] = {
     "CampaignError": "table",
     "CampaignOutcome": "campaign",
@@ -26,12 +28,4 @@ _EXPORTS: dict[str, str] = {
 
 __all__ = sorted(_EXPORTS)
 
-
-def __getattr__(name: str):
-    """Import public names on first use: the CLI imports ``.commands`` without the heavy modules."""
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    import importlib
-
-    return getattr(importlib.import_module(f"{__name__}.{module}"), name)
+__getattr__ = lazy_exports(__name__, _EXPORTS)

@@ -373,25 +373,10 @@ def _run_packed(packed: PackedRuns, workers: int | None, log_every: int, n_log: 
     return _execute(packed, log_every, n_log)
 
 
-def batch_metrics(loops: Sequence[ClosedLoop], workers: int | None = None) -> list[dict[str, Any]]:
-    """Metrics of every loop (``run_batch(..., engine="compiled")``), no time series kept.
-
-    Each entry equals ``compute_metrics(simulate(loop))`` plus ``"diverged": False``, or
-    :func:`rovtrack.sim.batch.diverged_metrics` for a run that diverged. Memory is
-    proportional to the number of runs.
-
-    Parameters
-    ----------
-    loops : the runs; any mix of the supported components.
-    workers : threads (``numba.set_num_threads``); default all of numba's threads. With 1, the
-        batch runs on the calling thread (safe to call from several threads at once).
-    """
+def _metrics_of_runs(packed, metrics, status, step, final) -> list[dict[str, Any]]:
+    """The kernel's per-run accumulators as metrics dicts (diverged runs: where and why)."""
     from .batch import diverged_metrics
 
-    packed = pack(loops)
-    if len(packed) == 0:
-        return []
-    _, metrics, status, step, final = _run_packed(packed, workers, 0, 0)
     out = []
     for r, loop in enumerate(packed.loops):
         if status[r] == K.STATUS_DIVERGED:
@@ -410,6 +395,27 @@ def batch_metrics(loops: Sequence[ClosedLoop], workers: int | None = None) -> li
     return out
 
 
+def batch_metrics(loops: Sequence[ClosedLoop], workers: int | None = None) -> list[dict[str, Any]]:
+    """Metrics of every loop (``run_batch(..., engine="compiled")``), no time series kept.
+
+    Each entry equals ``compute_metrics(simulate(loop))`` plus ``"diverged": False``, or
+    :func:`rovtrack.sim.batch.diverged_metrics` for a run that diverged. Memory is
+    proportional to the number of runs.
+
+    Parameters
+    ----------
+    loops : the runs; any mix of the supported components.
+    workers : threads (``numba.set_num_threads``); default all of numba's threads. With 1, the
+        batch runs on the calling thread (safe to call from several threads at once).
+    """
+
+    packed = pack(loops)
+    if len(packed) == 0:
+        return []
+    _, metrics, status, step, final = _run_packed(packed, workers, 0, 0)
+    return _metrics_of_runs(packed, metrics, status, step, final)
+
+
 def batch_series(
     loops: Sequence[ClosedLoop], every: int = 10, workers: int | None = None
 ) -> tuple[list[dict[str, Any]], dict[str, np.ndarray]]:
@@ -422,28 +428,13 @@ def batch_series(
         ``(..., m_max)``) with rows ``k = 0, every, 2 every, ...``; ``t`` is
         ``(runs, rows)``. Rows past a run's end (or its divergence) are zero.
     """
-    from .batch import diverged_metrics
 
     if every < 1:
         raise ValueError("every must be a positive number of steps")
     packed = pack(loops)
     n_log = -(-int(packed.steps.max(initial=0)) // every)
     series, metrics, status, step, final = _run_packed(packed, workers, every, n_log)
-    out = []
-    for r, loop in enumerate(packed.loops):
-        if status[r] == K.STATUS_DIVERGED:
-            out.append(diverged_metrics(_divergence(loop, int(step[r]), final[r])))
-            continue
-        out.append(
-            _metrics_dict(
-                metrics[r],
-                int(packed.ints[r, K.I_THRUSTERS]),
-                packed.thrusters,
-                int(packed.steps[r]),
-                float(loop.dt),
-                packed.ints[r, K.I_CTRL] == K.CTRL_NDO_STDSMC,
-            )
-        )
+    out = _metrics_of_runs(packed, metrics, status, step, final)
     mm = packed.thrusters
     names = {
         "eta": K.S_ETA, "nu": K.S_NU, "eta_d": K.S_ETA_D, "eta_d_dot": K.S_ETA_D_DOT,
