@@ -67,13 +67,23 @@ def write_text(path: Path, text: str) -> None:
 
 
 def write_timeseries(path: Path, result: SimResult) -> Path:
-    """Write one row per step; the format follows the suffix (``.parquet`` or ``.csv``)."""
+    """Write one row per step; the format follows the suffix (``.parquet`` or ``.csv``).
+
+    Written with pyarrow directly (no pandas import on the ``rovtrack run`` path); floats in the
+    CSV round-trip exactly.
+    """
+    import pyarrow as pa
+
     path = Path(path)
-    frame = result.to_frame()
+    table = pa.table(result.columns())
     if path.suffix == ".parquet":
-        _atomic(path, lambda p: frame.to_parquet(p, index=False))
+        import pyarrow.parquet as pq
+
+        _atomic(path, lambda p: pq.write_table(table, p))
     elif path.suffix == ".csv":
-        _atomic(path, lambda p: frame.to_csv(p, index=False, float_format="%.17g"))
+        import pyarrow.csv as pacsv
+
+        _atomic(path, lambda p: pacsv.write_csv(table, p))
     else:
         raise ValueError(f"unknown time-series format {path.suffix!r} (use .parquet or .csv)")
     return path
