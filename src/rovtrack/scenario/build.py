@@ -16,7 +16,7 @@ from ..disturbance import CableTMS, Constant, Sinusoid, SumOfDisturbances
 from ..errors import ScenarioError
 from ..reference import PaperA, PaperB, Waypoints
 from ..sim.loop import ClosedLoop
-from ..thrusters import PseudoInverseClipAllocator, ThrusterConfig
+from ..thrusters import ALLOCATORS, Allocator, ThrusterConfig
 from ..validation import read_toml
 from ..vehicle.loader import check_physical, load_preset, load_vehicle_file
 from ..vehicle.model import VehicleModel
@@ -117,9 +117,9 @@ class Scenario:
         return VehicleModel.from_params(self.vehicle.params)
 
     @cached_property
-    def allocator(self) -> PseudoInverseClipAllocator:
-        """Paper-mode allocation for this vehicle's thrusters (stateless, shared by every run)."""
-        return PseudoInverseClipAllocator(ThrusterConfig.from_vehicle(self.vehicle))
+    def allocator(self) -> Allocator:
+        """The ``[allocation] kind`` allocator of this vehicle (stateless, shared by every run)."""
+        return ALLOCATORS[self.spec.allocation.kind](ThrusterConfig.from_vehicle(self.vehicle))
 
     def plant_vehicle(self, delta: float | np.ndarray | None = None) -> Vehicle:
         """The simulated vehicle: nominal coefficients × (1 + delta) (SPEC §2.3)."""
@@ -169,7 +169,10 @@ class Scenario:
         """A copy with fields replaced; the derived vehicle objects are reused if the vehicle is."""
         copy = dataclasses.replace(self, **changes)
         if copy.vehicle is self.vehicle:
-            for name in ("nominal_model", "allocator"):
+            shared = ["nominal_model"]
+            if copy.spec.allocation.kind == self.spec.allocation.kind:
+                shared.append("allocator")
+            for name in shared:
                 copy.__dict__[name] = getattr(self, name)  # computed once, on the original
         return copy
 

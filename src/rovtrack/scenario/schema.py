@@ -255,9 +255,14 @@ class SlidingModeController(StrictModel):
 
 
 class AllocationSection(StrictModel):
-    """``[allocation]``: paper mode is the clipped pseudo-inverse."""
+    """``[allocation]``: thrust allocation (``docs/allocation.md``).
 
-    kind: Literal["pinv-clip"] = "pinv-clip"
+    ``kind = "pinv-clip"`` (paper mode, the default): ``u = clip(pinv(B_T) tau_c)``;
+    ``"redistributed"``: the redistributed pseudo-inverse (saturated thrusters fixed at their
+    limit, the rest re-solved by the others). Classes: :data:`rovtrack.thrusters.ALLOCATORS`.
+    """
+
+    kind: Literal["pinv-clip", "redistributed"] = "pinv-clip"
 
 
 class ScenarioFile(StrictModel):

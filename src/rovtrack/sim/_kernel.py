@@ -9,7 +9,8 @@ summation order or a fused multiply-add grows into visible differences.
 Design rules (measured, see ``/work/shared/ARCHITECTURE.md``, "What numba rewards"):
 
 - module-level ``@njit(cache=True)`` functions only, calling each other directly; components are
-  chosen by integer tags (``TRAJ_*``, ``DIST_*``, ``CTRL_*``), never passed as functions;
+  chosen by integer tags (``TRAJ_*``, ``DIST_*``, ``CTRL_*``, ``ALLOC_*``), never passed as
+  functions;
 - inputs are flat ``int64`` / ``float64`` arrays whose layout is given by the ``F_*``, ``I_*``,
   ``D_*``, ``M_*`` and ``S_*`` constants below (packed by :mod:`rovtrack.sim.compiled`);
 - no ``fastmath`` (no reassociation, no FMA contraction), ``error_model="numpy"`` (IEEE
@@ -31,6 +32,7 @@ CTRL_DSMC, CTRL_STDSMC, CTRL_NDO_STDSMC = 0, 1, 2
 TRAJ_WAYPOINTS, TRAJ_PAPER_A, TRAJ_PAPER_B = 0, 1, 2
 DIST_CABLE, DIST_SINUSOID, DIST_CONSTANT = 0, 1, 2
 FRAME_BODY, FRAME_INERTIAL = 0, 1
+ALLOC_PINV_CLIP, ALLOC_REDISTRIBUTED = 0, 1
 STATUS_OK, STATUS_DIVERGED = 0, 1
 
 # -- per-run integer header (one row of ``ints``) ---------------------------------------------
@@ -45,7 +47,9 @@ I_FLOAT_BASE = 7  # offset of this run's float block in ``floats``
 I_TRAJ_OFFSET = 8  # absolute offset of the trajectory block in ``floats``
 I_SUM_PROGRAM = 9  # offset of the pairwise-sum program of the effort in ``programs``
 I_SUM_PROGRAM_LENGTH = 10
-N_INTS = 11
+I_ALLOC = 11  # ALLOC_* tag
+I_ALLOC_TABLE = 12  # redistributed: absolute offset of the 2^m reduced pseudo-inverses (m x 4)
+N_INTS = 13
 
 #: A pairwise-sum program: numpy's summation tree of ``np.abs(u).sum()`` over the ``n m``
 #: values in row order, in post order: ``L >= 1`` a leaf summing the next ``L`` values,
@@ -335,6 +339,48 @@ def trajectory(kind, floats, o, nk, t, eta_d, rate):
         rate[3] = 0.0
 
 
+# -- allocation ---------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy", inline="always")
+def redistribute(bmat, lower, upper, floats, table, m, tau_c, u, free, tau_r):
+    """Redistributed pseudo-inverse, in place on ``u = pinv(B_T) tau_c`` (thrusters.py).
+
+    ``RedistributedPseudoInverseAllocator.allocate`` operation by operation: fix the free
+    thrusters outside their limits at the limit, re-solve ``tau_c - B_fixed u_fixed`` with the
+    reduced pseudo-inverse of the free set (``floats[table + 4 m mask:]``, bit j of ``mask``:
+    thruster j free), at most m rounds. ``free`` (m bools) and ``tau_r`` (4) are scratch.
+    """
+    mask = (1 << m) - 1
+    for j in range(m):
+        free[j] = True
+    for _ in range(m):
+        before = mask
+        for j in range(m):
+            if free[j] and (u[j] > upper[j] or u[j] < lower[j]):
+                u[j] = upper[j] if u[j] > upper[j] else lower[j]
+                free[j] = False
+                mask -= 1 << j
+        if mask == before or mask == 0:  # nothing violated, or nothing left free
+            return
+        for i in range(4):  # tau_c - ordered_matvec(B[:, fixed], u[fixed])
+            a = 0.0
+            first = True
+            for j in range(m):
+                if not free[j]:
+                    if first:
+                        a = bmat[i * m + j] * u[j]
+                        first = False
+                    else:
+                        a = a + bmat[i * m + j] * u[j]
+            tau_r[i] = tau_c[i] - a
+        o = table + 4 * m * mask
+        for j in range(m):
+            if free[j]:
+                a = floats[o + 4 * j] * tau_r[0]
+                for i in range(1, 4):
+                    a = a + floats[o + 4 * j + i] * tau_r[i]
+                u[j] = a
+
+
 # -- plant --------------------------------------------------------------------------------------
 @njit(cache=True, error_model="numpy", inline="always")
 def state_derivative(
@@ -415,6 +461,8 @@ def run_one(header, dists, floats, programs, log_every, series, metrics, final):
     lower = floats[b + F_ALLOC + 8 * m : b + F_ALLOC + 9 * m]
     upper = floats[b + F_ALLOC + 9 * m : b + F_ALLOC + 10 * m]
     has_observer = ctrl == CTRL_NDO_STDSMC
+    alloc_kind = header[I_ALLOC]
+    alloc_table = header[I_ALLOC_TABLE]
 
     eta = floats[b + F_ETA0 : b + F_ETA0 + 4].copy()
     nu = floats[b + F_NU0 : b + F_NU0 + 4].copy()
@@ -429,6 +477,7 @@ def run_one(header, dists, floats, programs, log_every, series, metrics, final):
     se, sn, td_stage, rate = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
     u_cmd, u, u_prev = np.zeros(m), np.zeros(m), np.zeros(m)
     sat = np.zeros(m, dtype=np.bool_)
+    free, tau_r = np.zeros(m, dtype=np.bool_), np.zeros(4)
     obs = np.zeros(4)  # the observer state S
     memo = np.full((nd, 5), np.nan)
     pw_state = np.zeros(4, dtype=np.int64)
@@ -487,12 +536,18 @@ def run_one(header, dists, floats, programs, log_every, series, metrics, final):
             tau_c[i] = n_c[i] + cmodel[i] * (v_c_dot + g[G_GAMMA2 + i] * v_e[i] + reach)
             if has_observer:
                 tau_c[i] = tau_c[i] - est[i]
-        # 3. allocation: u = clip(pinv(B_T) tau_c), tau_T = B_T u (thrusters.py)
+        # 3. allocation: u = clip(pinv(B_T) tau_c) (redistributed before the clip when so
+        # tagged), tau_T = B_T u (thrusters.py)
         for j in range(m):
             a = pinv[4 * j] * tau_c[0]
             for i in range(1, 4):
                 a = a + pinv[4 * j + i] * tau_c[i]
             u_cmd[j] = a
+            u[j] = a
+        if alloc_kind == ALLOC_REDISTRIBUTED:
+            redistribute(bmat, lower, upper, floats, alloc_table, m, tau_c, u, free, tau_r)
+        for j in range(m):
+            a = u[j]
             a = a if a >= lower[j] else lower[j]
             a = a if a <= upper[j] else upper[j]
             u[j] = a

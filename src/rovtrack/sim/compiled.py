@@ -8,7 +8,7 @@ in ``docs/engine.md``.
 
 Only the components this module knows are compiled: DSMC, STDSMC, NDO-STDSMC; the paper-a,
 paper-b and waypoints trajectories; cable-tms, sinusoid and constant disturbances (each in either
-frame, any number of them summed); the pinv-clip allocator. Anything else raises
+frame, any number of them summed); the pinv-clip and redistributed allocators. Anything else raises
 :class:`UnsupportedByCompiledEngine`; ``engine="python"`` runs every loop.
 """
 
@@ -26,7 +26,7 @@ from ..control.sliding import DSMC, NDOSTDSMC, STDSMC
 from ..disturbance import CableTMS, Constant, Sinusoid, SumOfDisturbances
 from ..errors import RovtrackError, SimulationDiverged
 from ..reference import PaperA, PaperB, Waypoints
-from ..thrusters import PseudoInverseClipAllocator
+from ..thrusters import PseudoInverseClipAllocator, RedistributedPseudoInverseAllocator
 from . import _kernel as K
 from .loop import ClosedLoop, DivergenceLimits, run_meta
 from .result import SimResult
@@ -55,6 +55,10 @@ class UnsupportedByCompiledEngine(RovtrackError, TypeError):
 
 
 _CONTROLLERS = {DSMC: K.CTRL_DSMC, STDSMC: K.CTRL_STDSMC, NDOSTDSMC: K.CTRL_NDO_STDSMC}
+_ALLOCATORS = {
+    PseudoInverseClipAllocator: K.ALLOC_PINV_CLIP,
+    RedistributedPseudoInverseAllocator: K.ALLOC_REDISTRIBUTED,
+}
 _GAIN_ORDER = ("gamma1", "gamma2", "rho1", "rho2", "rho3", "k", "K")
 _ZEROS4 = np.zeros(4)
 #: numba's thread pool takes one parallel launch at a time (the workqueue layer is not
@@ -177,6 +181,7 @@ def pack(loops: Sequence[ClosedLoop]) -> PackedRuns:
     pieces: list[np.ndarray] = []
     dist_rows: list[tuple[int, int, int]] = []
     programs: dict[int, tuple[int, np.ndarray]] = {}  # n m -> (offset, program)
+    tables: dict[int, int] = {}  # id(allocator) -> offset of its reduced pseudo-inverses
     program_size = 0
     offset = 0
     m_max = 0
@@ -195,7 +200,8 @@ def pack(loops: Sequence[ClosedLoop]) -> PackedRuns:
         else:
             obs_model, obs_gain = ctrl.model, _ZEROS4
         allocator = loop.allocator
-        if type(allocator) is not PseudoInverseClipAllocator:
+        alloc_tag = _ALLOCATORS.get(type(allocator))
+        if alloc_tag is None:
             raise UnsupportedByCompiledEngine("allocator", allocator)
         if type(loop.limits) is not DivergenceLimits:
             raise UnsupportedByCompiledEngine("divergence limits", loop.limits)
@@ -233,13 +239,19 @@ def pack(loops: Sequence[ClosedLoop]) -> PackedRuns:
         prog_offset, prog = programs[values]
         ints[r] = (
             tag, traj_tag, m, loop.steps, knots, len(dist_rows), len(parts), offset, traj_offset,
-            prog_offset, prog.size,
+            prog_offset, prog.size, alloc_tag, 0,
         )  # fmt: skip
         for part in parts:
             kind, frame, dist_pieces = _disturbance_block(part)
             dist_rows.append((kind, frame, cursor))
             cursor += K.DIST_SIZES[kind]
             run += dist_pieces
+        if alloc_tag == K.ALLOC_REDISTRIBUTED:  # one table per allocator object in the batch
+            if id(allocator) not in tables:
+                tables[id(allocator)] = cursor
+                run.append(allocator.reduced.ravel())
+                cursor += allocator.reduced.size
+            ints[r, K.I_ALLOC_TABLE] = tables[id(allocator)]
         pieces += run
         offset = cursor
     floats = np.concatenate(pieces) if pieces else np.zeros(0)
