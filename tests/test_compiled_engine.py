@@ -320,3 +320,16 @@ def test_decimated_batch_series(scenarios):
         for name in ("eta", "nu", "error", "tau_c", "tau_L", "u"):
             np.testing.assert_array_equal(series[name][r, :rows], getattr(alone, name)[::every])
         np.testing.assert_array_equal(series["t"][r, :rows], alone.t[::every])
+
+
+def test_paper_a_depth_offset_in_both_engines(scenarios):
+    from rovtrack.reference import PaperA
+
+    loop = scenarios["scenario-a"].build("stdsmc")
+    loop.steps = 1500
+    loop.trajectory = PaperA(depth_offset=5.0)
+    loop.eta0 = loop.eta0 + np.array([0.0, 0.0, 5.0, 0.0])
+    py, cc = simulate(loop), run_loop(loop, "compiled")
+    np.testing.assert_array_equal(py.eta_d, cc.eta_d)
+    np.testing.assert_array_equal(py.u, cc.u)
+    assert py.eta_d[0, 2] == pytest.approx(14.0)

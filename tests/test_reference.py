@@ -69,3 +69,17 @@ def test_waypoints_interpolate_and_hold():
 def test_waypoints_reject_non_increasing_times():
     with pytest.raises(ValueError, match="strictly increasing"):
         Waypoints(np.array([0.0, 0.0]), np.zeros((2, 4)))
+
+
+def test_spec_depth_surfaces_on_the_y0_leg_and_the_offset_keeps_it_submerged():
+    spec, shifted = PaperA(), PaperA(depth_offset=5.0)
+    times = np.arange(0.0, 160.0, 0.01)
+    z = np.array([spec(t)[0][2] for t in times])
+    assert z.min() == pytest.approx(-4.0, abs=1e-6)  # above the surface (NED z < 0)
+    assert times[np.argmin(z)] == pytest.approx(70.0, abs=0.01)
+    surfaced = times[z < 0]
+    assert 61.0 < surfaced.min() < 61.5 and 78.5 < surfaced.max() < 79.0
+    for t in (0.0, 35.0, 70.0, 130.0):
+        np.testing.assert_allclose(shifted(t)[0][2], spec(t)[0][2] + 5.0)
+        np.testing.assert_array_equal(shifted(t)[1], spec(t)[1])
+    assert min(shifted(t)[0][2] for t in times) == pytest.approx(1.0, abs=1e-6)

@@ -68,6 +68,10 @@ class PaperA:
     (0, -pi/2, -pi, -pi/2, 0). The printed depth formula is garbled; the SPEC's choice is
     ``z_d = 5 - 4 cos(0.1 pi y_d) + 5 sin(0.1 pi x_d)`` (z_d(0) = 9 m), with ``z_d_dot`` by the
     chain rule.
+
+    That choice takes the reference above the sea surface (z_d < 0, down to -4 m at t = 70 s)
+    on the leg y_d = 0 between about 61 s and 79 s. ``depth_offset`` (m, default 0 = SPEC) adds a
+    constant to z_d; 5 m keeps the whole path at least 1 m deep (start then at z = 14 m).
     """
 
     kind = "paper-a"
@@ -77,17 +81,18 @@ class PaperA:
     )
     _PSI = np.array([0.0, -math.pi / 2, -math.pi, -math.pi / 2, 0.0])
 
-    def __init__(self) -> None:
+    def __init__(self, depth_offset: float = 0.0) -> None:
         poses = np.zeros((self._TIMES.size, 4))
         poses[:, :2] = self._XY
         self._planar = Waypoints(self._TIMES, poses)
+        self.depth_offset = float(depth_offset)
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         eta_d, rate = self._planar(t)
         x, y = eta_d[0], eta_d[1]
         xd, yd = rate[0], rate[1]
         k = 0.1 * math.pi
-        eta_d[2] = 5.0 - 4.0 * math.cos(k * y) + 5.0 * math.sin(k * x)
+        eta_d[2] = (5.0 - 4.0 * math.cos(k * y) + 5.0 * math.sin(k * x)) + self.depth_offset
         rate[2] = 4.0 * k * math.sin(k * y) * yd + 5.0 * k * math.cos(k * x) * xd
         i = min(max(_segment(self._TIMES, t), 0), self._PSI.size - 1)
         eta_d[3] = self._PSI[i]

@@ -24,6 +24,7 @@ from ..vehicle.params import Vehicle
 from .schema import (
     CableDisturbance,
     ConstantDisturbance,
+    PaperATrajectory,
     ScenarioFile,
     SinusoidDisturbance,
     WaypointsTrajectory,
@@ -59,7 +60,9 @@ def resolve_scenario_path(name_or_path: str | Path) -> Path:
 def _trajectory(spec):
     if isinstance(spec, WaypointsTrajectory):
         return Waypoints(np.array(spec.t), np.array(spec.eta))
-    return {"paper-a": PaperA, "paper-b": PaperB}[spec.kind]()
+    if isinstance(spec, PaperATrajectory):
+        return PaperA(spec.depth_offset)
+    return PaperB()
 
 
 def _disturbance(spec):

@@ -170,7 +170,10 @@ class InitialSection(StrictModel):
 
 # -- trajectory -------------------------------------------------------------------------------
 class PaperATrajectory(StrictModel):
+    """Scenario A's path; ``depth_offset`` (m) shifts z_d down (0 = SPEC; see ``PaperA``)."""
+
     kind: Literal["paper-a"]
+    depth_offset: Number = 0.0
 
 
 class PaperBTrajectory(StrictModel):

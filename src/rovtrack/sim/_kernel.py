@@ -302,7 +302,7 @@ def trajectory(kind, floats, o, nk, t, eta_d, rate):
     """``eta_d(t), eta_d_dot(t)`` into ``eta_d, rate`` (``reference.py``, SPEC §3).
 
     The block at ``o`` holds knot times (nk), poses (nk x 4) and, for paper-a, the nk - 1
-    headings of the legs.
+    headings of the legs and the depth offset.
     """
     times = floats[o : o + nk]
     p = o + nk
@@ -322,9 +322,10 @@ def trajectory(kind, floats, o, nk, t, eta_d, rate):
         x, y = eta_d[0], eta_d[1]
         xd, yd = rate[0], rate[1]
         k = 0.1 * math.pi
-        eta_d[2] = 5.0 - 4.0 * math.cos(k * y) + 5.0 * math.sin(k * x)
-        rate[2] = 4.0 * k * math.sin(k * y) * yd + 5.0 * k * math.cos(k * x) * xd
         n_psi = nk - 1
+        depth_offset = floats[p + 4 * nk + n_psi]
+        eta_d[2] = (5.0 - 4.0 * math.cos(k * y) + 5.0 * math.sin(k * x)) + depth_offset
+        rate[2] = 4.0 * k * math.sin(k * y) * yd + 5.0 * k * math.cos(k * x) * xd
         j = min(max(i, 0), n_psi - 1)
         eta_d[3] = floats[p + 4 * nk + j]
         rate[3] = 0.0

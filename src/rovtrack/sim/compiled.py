@@ -83,7 +83,8 @@ def _trajectory_block(traj) -> tuple[int, list[np.ndarray], int]:
         return K.TRAJ_WAYPOINTS, [traj.times, traj.poses.ravel()], traj.times.size
     if kind is PaperA:
         planar = traj._planar
-        return K.TRAJ_PAPER_A, [planar.times, planar.poses.ravel(), PaperA._PSI], planar.times.size
+        pieces = [planar.times, planar.poses.ravel(), PaperA._PSI, np.array([traj.depth_offset])]
+        return K.TRAJ_PAPER_A, pieces, planar.times.size
     if kind is PaperB:
         planar = traj._planar
         return K.TRAJ_PAPER_B, [planar.times, planar.poses.ravel()], planar.times.size

@@ -100,6 +100,7 @@ def run_meta(loop: ClosedLoop) -> dict[str, Any]:
         "upper": loop.allocator.config.upper.tolist(),
         "thrusters": list(loop.allocator.config.names),
         "controller": getattr(ctrl, "kind", type(ctrl).__name__),
+        "allocation": getattr(loop.allocator, "kind", type(loop.allocator).__name__),
         **loop.meta,
     }
 
