@@ -9,16 +9,21 @@ from .base import Controller
 from .gains import TABLE2, SlidingModeGains
 from .sliding import DSMC, NDOSTDSMC, STDSMC
 
-#: A factory builds a controller from the nominal model, the sample time and gain overrides.
+#: A factory builds a controller from the nominal model, the sample time and gain overrides
+#: (the sliding-mode factories also take the option ``anti_windup``, not a gain).
 ControllerFactory = Callable[..., Controller]
 
 
 def _sliding_factory(cls):
-    def build(model: VehicleModel, sample_time: float, **gains) -> Controller:
-        return cls(model, SlidingModeGains.for_kind(cls.kind, **gains), sample_time)
+    def build(
+        model: VehicleModel, sample_time: float, anti_windup: str = "none", **gains
+    ) -> Controller:
+        gain_set = SlidingModeGains.for_kind(cls.kind, **gains)
+        return cls(model, gain_set, sample_time, anti_windup=anti_windup)
 
     build.__doc__ = cls.__doc__
     build.gain_names = tuple(TABLE2[cls.kind])  # type: ignore[attr-defined]
+    build.options = ("anti_windup",)  # type: ignore[attr-defined]
     return build
 
 

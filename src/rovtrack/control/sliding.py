@@ -5,6 +5,16 @@ Outer surface (18): ``S_w = eta_e + Gamma1 ∫eta_e dt``; inner surface (31):
 ``S_n = v_e + Gamma2 ∫v_e dt``. The outer loop produces the reference body velocity ``v_c``,
 the inner loop the desired force ``tau_c``. ``v_c_dot`` is the backward difference of ``v_c``
 (0 at the first step). All integrals are stepped by forward Euler after they are used.
+
+Anti-windup (an option, not in the paper): ``anti_windup = "none"`` (paper mode, the default)
+integrates always; ``"conditional"`` is conditional integration (clamping; Åström & Hägglund,
+*Advanced PID Control*, 2006, §3.5; Hippe, *Windup in Control*, 2006): per DoF ``i``, the
+integrals are frozen in a step where the applied force differs from the commanded one,
+``|tau_applied_i - tau_c_i| > ANTI_WINDUP_RTOL max_j |tau_c_j|`` (a thruster saturated): the
+inner ``∫v_e`` and ``∫sign S_n`` of that body axis, and the outer ``∫eta_e`` of the same axis
+(z, psi) or, for the inertial x and y (mixed with body x, y by the yaw), of both when body x or
+y is saturated. Freezing the outer integral too was chosen by measurement
+(``docs/anti_windup.md``).
 """
 
 from __future__ import annotations
@@ -16,6 +26,12 @@ from ..vehicle.dynamics import inertial_to_body, nonlinear_terms
 from ..vehicle.model import VehicleModel
 from .gains import SlidingModeGains
 from .observer import NonlinearDisturbanceObserver
+
+#: The anti-windup schemes: ``"none"`` (paper mode) and ``"conditional"`` (clamping).
+ANTI_WINDUP = ("none", "conditional")
+#: Relative tolerance of "the applied force differs from the commanded one": without saturation
+#: ``B_T pinv(B_T) tau_c`` differs from ``tau_c`` by rounding only (~1e-15 of ``max |tau_c|``).
+ANTI_WINDUP_RTOL = 1e-6
 
 
 def signed_sqrt(s: np.ndarray) -> np.ndarray:
@@ -64,6 +80,7 @@ class DoubleLoopSlidingMode:
     gains : the controller's gains.
     sample_time : ``Ts`` (s) used for the backward difference of ``v_c``.
     observer : a disturbance observer whose estimate is subtracted from ``tau_c``, or None.
+    anti_windup : ``"none"`` (paper mode) or ``"conditional"`` (see the module docstring).
     """
 
     kind = "double-loop"
@@ -74,9 +91,16 @@ class DoubleLoopSlidingMode:
         gains: SlidingModeGains,
         sample_time: float,
         observer: NonlinearDisturbanceObserver | None = None,
+        anti_windup: str = "none",
     ) -> None:
         if sample_time <= 0:
             raise ValueError("sample_time must be positive")
+        if anti_windup not in ANTI_WINDUP:
+            raise ValueError(
+                f"anti_windup must be one of {', '.join(map(repr, ANTI_WINDUP))}, "
+                f"got {anti_windup!r}"
+            )
+        self.anti_windup = anti_windup
         self.model = model
         self.gains = gains
         self.sample_time = float(sample_time)
@@ -111,17 +135,44 @@ class DoubleLoopSlidingMode:
         if self.observer is not None:
             self._estimate = self.observer.estimate(nu)
             tau_c = tau_c - self._estimate
-        self.signals = {"eta_e": eta_e, "S_w": s_w, "v_c": v_c, "v_e": v_e, "S_n": s_n}
+        self.signals = {
+            "eta_e": eta_e, "S_w": s_w, "v_c": v_c, "v_e": v_e, "S_n": s_n, "tau_c": tau_c,
+        }  # fmt: skip
         return tau_c
 
     def update(self, nu, tau_applied, dt) -> None:
         s = self.signals
         if self.observer is not None:
             self.observer.step(nu, tau_applied, dt)
-        self.int_eta_e = self.int_eta_e + dt * s["eta_e"]
-        self.int_v_e = self.int_v_e + dt * s["v_e"]
-        self.int_sign_s_n = self.int_sign_s_n + dt * np.sign(s["S_n"])
+        int_eta_e = self.int_eta_e + dt * s["eta_e"]
+        int_v_e = self.int_v_e + dt * s["v_e"]
+        int_sign_s_n = self.int_sign_s_n + dt * np.sign(s["S_n"])
+        if self.anti_windup == "conditional":
+            held = self.saturated_axes(tau_applied)
+            held_outer = held.copy()
+            held_outer[:2] = held[0] or held[1]  # inertial x, y mix body x, y
+            int_eta_e = np.where(held_outer, self.int_eta_e, int_eta_e)
+            int_v_e = np.where(held, self.int_v_e, int_v_e)
+            int_sign_s_n = np.where(held, self.int_sign_s_n, int_sign_s_n)
+        self.int_eta_e = int_eta_e
+        self.int_v_e = int_v_e
+        self.int_sign_s_n = int_sign_s_n
         self.previous_v_c = s["v_c"]
+
+    def saturated_axes(self, tau_applied: np.ndarray) -> np.ndarray:
+        """Per DoF, whether ``tau_applied`` differs from the last ``tau_c`` (conditional AW).
+
+        Parameters
+        ----------
+        tau_applied : the force the thrusters produced this step, (4,).
+
+        Returns
+        -------
+        (4,) bool: ``|tau_applied_i - tau_c_i| > ANTI_WINDUP_RTOL max_j |tau_c_j|``.
+        """
+        tau_c = self.signals["tau_c"]
+        tolerance = ANTI_WINDUP_RTOL * np.max(np.abs(tau_c))
+        return np.abs(tau_applied - tau_c) > tolerance
 
     def disturbance_estimate(self) -> np.ndarray | None:
         return None if self._estimate is None else self._estimate.copy()
@@ -171,5 +222,12 @@ class NDOSTDSMC(STDSMC):
 
     kind = "ndo-stdsmc"
 
-    def __init__(self, model: VehicleModel, gains: SlidingModeGains, sample_time: float) -> None:
-        super().__init__(model, gains, sample_time, NonlinearDisturbanceObserver(model, gains.K))
+    def __init__(
+        self,
+        model: VehicleModel,
+        gains: SlidingModeGains,
+        sample_time: float,
+        anti_windup: str = "none",
+    ) -> None:
+        observer = NonlinearDisturbanceObserver(model, gains.K)
+        super().__init__(model, gains, sample_time, observer, anti_windup)

@@ -114,6 +114,12 @@ class Scenario:
             return self.controller.gains()
         return {k: v for k, v in self.controller.items() if k != "kind"}
 
+    def controller_options(self, kind: str) -> dict[str, Any]:
+        """Non-gain options (``anti_windup``) the file sets for ``kind`` (none for another)."""
+        if kind != self.controller_kind or not hasattr(self.controller, "options"):
+            return {}
+        return self.controller.options()
+
     @cached_property
     def nominal_model(self) -> VehicleModel:
         """The model the controllers and the observer know (M0, N0)."""
@@ -134,6 +140,7 @@ class Scenario:
         controller: str | None = None,
         delta: float | np.ndarray | None = None,
         gains: dict[str, Any] | None = None,
+        anti_windup: str | None = None,
     ) -> ClosedLoop:
         """The closed loop of this scenario.
 
@@ -142,14 +149,22 @@ class Scenario:
         controller : controller kind; default the file's ``[controller] kind``.
         delta : model uncertainty to use instead of the file's (scalar or 12 values).
         gains : gain overrides on top of the file's (which apply only to the file's own kind).
+        anti_windup : ``"none"`` or ``"conditional"`` instead of the file's ``[controller]
+            anti_windup`` (which, like its gains, applies only to the file's own kind).
         """
         kind = controller or self.controller_kind
         all_gains = {**self.controller_gains(kind), **(gains or {})}
+        options = self.controller_options(kind)
+        if anti_windup is not None:
+            options["anti_windup"] = anti_windup
         nominal = self.nominal_model
         try:
-            ctrl = build_controller(kind, nominal, self.dt, **all_gains)
+            ctrl = build_controller(kind, nominal, self.dt, **all_gains, **options)
         except (KeyError, ValueError) as exc:
             raise ScenarioError(self.source, "controller", str(exc).strip("'\"")) from None
+        meta = {"scenario": self.name, "source": self.source}
+        if options.get("anti_windup", "none") != "none":  # paper mode: meta unchanged
+            meta["anti_windup"] = options["anti_windup"]
         return ClosedLoop(
             plant=VehicleModel.from_params(self.plant_vehicle(delta).params),
             nominal=nominal,
@@ -161,7 +176,7 @@ class Scenario:
             nu0=np.array(self.spec.initial.nu),
             dt=self.dt,
             steps=self.steps,
-            meta={"scenario": self.name, "source": self.source},
+            meta=meta,
         )
 
     def with_controller(self, kind: str) -> Scenario:

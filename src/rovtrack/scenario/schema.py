@@ -242,9 +242,14 @@ DISTURBANCES: dict[str, type[StrictModel]] = {
 
 # -- controller -------------------------------------------------------------------------------
 class SlidingModeController(StrictModel):
-    """Gains of DSMC / STDSMC / NDO-STDSMC; each a scalar or a 4-vector, defaults Table 2."""
+    """Gains of DSMC / STDSMC / NDO-STDSMC; each a scalar or a 4-vector, defaults Table 2.
+
+    ``anti_windup`` (an option, not a gain): ``"none"`` (paper mode, the default) or
+    ``"conditional"`` (conditional integration; ``docs/anti_windup.md``).
+    """
 
     kind: Literal["dsmc", "stdsmc", "ndo-stdsmc"]
+    anti_windup: Literal["none", "conditional"] | None = None
     gamma1: Gain | None = None
     gamma2: Gain | None = None
     rho1: Gain | None = None
@@ -254,7 +259,13 @@ class SlidingModeController(StrictModel):
     K: Gain | None = None
 
     def gains(self) -> dict[str, Any]:
-        return {k: v for k, v in self.model_dump().items() if k != "kind" and v is not None}
+        """The gains the table sets (``kind`` and options excluded)."""
+        options = ("kind", "anti_windup")
+        return {k: v for k, v in self.model_dump().items() if k not in options and v is not None}
+
+    def options(self) -> dict[str, Any]:
+        """The non-gain options the table sets (``anti_windup``)."""
+        return {} if self.anti_windup is None else {"anti_windup": self.anti_windup}
 
 
 class AllocationSection(StrictModel):

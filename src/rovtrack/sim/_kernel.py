@@ -34,6 +34,10 @@ DIST_CABLE, DIST_SINUSOID, DIST_CONSTANT = 0, 1, 2
 FRAME_BODY, FRAME_INERTIAL = 0, 1
 ALLOC_PINV_CLIP, ALLOC_REDISTRIBUTED = 0, 1
 STATUS_OK, STATUS_DIVERGED = 0, 1
+AW_NONE, AW_CONDITIONAL = 0, 1  # anti-windup of the controller (control/sliding.py)
+#: ``control.sliding.ANTI_WINDUP_RTOL`` (a literal here: numba freezes globals into its cache,
+#: keyed on this file only; a test checks the two are equal).
+AW_RTOL = 1e-6
 
 # -- per-run integer header (one row of ``ints``) ---------------------------------------------
 I_CTRL = 0  # CTRL_* tag
@@ -49,7 +53,8 @@ I_SUM_PROGRAM = 9  # offset of the pairwise-sum program of the effort in ``progr
 I_SUM_PROGRAM_LENGTH = 10
 I_ALLOC = 11  # ALLOC_* tag
 I_ALLOC_TABLE = 12  # redistributed: absolute offset of the 2^m reduced pseudo-inverses (m x 4)
-N_INTS = 13
+I_ANTI_WINDUP = 13  # AW_* tag
+N_INTS = 14
 
 #: A pairwise-sum program: numpy's summation tree of ``np.abs(u).sum()`` over the ``n m``
 #: values in row order, in post order: ``L >= 1`` a leaf summing the next ``L`` values,
@@ -464,6 +469,7 @@ def run_one(header, dists, floats, programs, log_every, series, metrics, final):
     has_observer = ctrl == CTRL_NDO_STDSMC
     alloc_kind = header[I_ALLOC]
     alloc_table = header[I_ALLOC_TABLE]
+    conditional = header[I_ANTI_WINDUP] == AW_CONDITIONAL
 
     eta = floats[b + F_ETA0 : b + F_ETA0 + 4].copy()
     nu = floats[b + F_NU0 : b + F_NU0 + 4].copy()
@@ -607,11 +613,24 @@ def run_one(header, dists, floats, programs, log_every, series, metrics, final):
                 th = obs[i] + kobs[i] * omodel[i] * nu[i]
                 s_dot = -kobs[i] * th + kobs[i] * (n_o[i] - tau_t[i])
                 obs[i] = obs[i] + dt * s_dot
-        # 5. controller integrals (DoubleLoopSlidingMode.update)
+        # 5. controller integrals (DoubleLoopSlidingMode.update). Conditional anti-windup: an
+        # axis whose applied force is not the commanded one holds its integrals
+        # (saturated_axes); the outer x and y are held together if body x or y is.
+        tolerance = 0.0
+        hold_xy = False
+        if conditional:
+            tau_max = 0.0
+            for i in range(4):
+                tau_max = max(tau_max, abs(tau_c[i]))
+            tolerance = AW_RTOL * tau_max
+            hold_xy = abs(tau_t[0] - tau_c[0]) > tolerance or abs(tau_t[1] - tau_c[1]) > tolerance
         for i in range(4):
-            int_eta_e[i] = int_eta_e[i] + dt * eta_e[i]
-            int_v_e[i] = int_v_e[i] + dt * v_e[i]
-            int_sign[i] = int_sign[i] + dt * sign(s_n[i])
+            held = conditional and abs(tau_t[i] - tau_c[i]) > tolerance
+            if not (hold_xy if i < 2 else held):
+                int_eta_e[i] = int_eta_e[i] + dt * eta_e[i]
+            if not held:
+                int_v_e[i] = int_v_e[i] + dt * v_e[i]
+                int_sign[i] = int_sign[i] + dt * sign(s_n[i])
             v_c_prev[i] = v_c[i]
         # 6. plant: classic RK4, tau_T held (vehicle/dynamics.py, rk4_step); stage 1 is above.
         # Stages 2-4 start from eta + a k_prev with a = dt/2, dt/2, dt at t + a.

@@ -55,6 +55,7 @@ class UnsupportedByCompiledEngine(RovtrackError, TypeError):
 
 
 _CONTROLLERS = {DSMC: K.CTRL_DSMC, STDSMC: K.CTRL_STDSMC, NDOSTDSMC: K.CTRL_NDO_STDSMC}
+_ANTI_WINDUP = {"none": K.AW_NONE, "conditional": K.AW_CONDITIONAL}
 _ALLOCATORS = {
     PseudoInverseClipAllocator: K.ALLOC_PINV_CLIP,
     RedistributedPseudoInverseAllocator: K.ALLOC_REDISTRIBUTED,
@@ -240,7 +241,7 @@ def pack(loops: Sequence[ClosedLoop]) -> PackedRuns:
         prog_offset, prog = programs[values]
         ints[r] = (
             tag, traj_tag, m, loop.steps, knots, len(dist_rows), len(parts), offset, traj_offset,
-            prog_offset, prog.size, alloc_tag, 0,
+            prog_offset, prog.size, alloc_tag, 0, _ANTI_WINDUP[ctrl.anti_windup],
         )  # fmt: skip
         for part in parts:
             kind, frame, dist_pieces = _disturbance_block(part)
