@@ -90,3 +90,32 @@ def test_cli_start_up_does_not_import_the_heavy_libraries():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""
+
+
+def test_time_series_files_hold_exactly_the_logged_values(write_scenario, tmp_path):
+    import subprocess
+    import sys
+
+    from rovtrack.scenario import load_scenario
+    from rovtrack.sim.engines import run_loop
+    from rovtrack.storage import write_timeseries
+
+    result = run_loop(load_scenario(write_scenario(SHORT)).build("ndo-stdsmc"))
+    expected = result.to_frame()
+    for suffix in ("parquet", "csv"):
+        path = write_timeseries(tmp_path / f"ts.{suffix}", result)
+        frame = pd.read_parquet(path) if suffix == "parquet" else pd.read_csv(path)
+        assert list(frame.columns) == list(expected.columns)
+        for name in expected.columns:
+            assert frame[name].to_numpy().tolist() == expected[name].to_numpy().tolist(), name
+    code = (
+        "import sys, pathlib\n"
+        "from rovtrack.scenario import load_scenario\n"
+        "from rovtrack.sim.engines import run_loop\n"
+        "from rovtrack.storage import write_timeseries\n"
+        f"r = run_loop(load_scenario({str(write_scenario(SHORT))!r}).build(), 'python')\n"
+        f"write_timeseries(pathlib.Path({str(tmp_path / 'x.parquet')!r}), r)\n"
+        "print('pandas' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"  # the run path stays free of pandas' import cost

@@ -66,23 +66,48 @@ def write_text(path: Path, text: str) -> None:
     _atomic(Path(path), lambda p: p.write_text(text, encoding="utf-8"))
 
 
-def write_timeseries(path: Path, result: SimResult) -> Path:
-    """Write one row per step; the format follows the suffix (``.parquet`` or ``.csv``).
+def _arrow_table(columns: dict[str, np.ndarray]):
+    """A pyarrow table of float64 / bool columns, built from raw buffers.
 
-    Written with pyarrow directly (no pandas import on the ``rovtrack run`` path); floats in the
-    CSV round-trip exactly.
+    ``pa.array`` would import pandas (pyarrow checks for DataFrames), which costs ~0.4 s of every
+    ``rovtrack run``; building from buffers does not.
     """
     import pyarrow as pa
 
+    arrays = []
+    for name, values in columns.items():
+        values = np.asarray(values)
+        if values.dtype == bool:
+            bits = np.packbits(values, bitorder="little")
+            arrays.append(
+                pa.Array.from_buffers(pa.bool_(), values.size, [None, pa.py_buffer(bits)])
+            )
+        elif values.dtype == np.float64:
+            data = np.ascontiguousarray(values)
+            arrays.append(
+                pa.Array.from_buffers(pa.float64(), data.size, [None, pa.py_buffer(data)])
+            )
+        else:
+            raise TypeError(f"column {name}: unsupported dtype {values.dtype}")
+    return pa.Table.from_arrays(arrays, names=list(columns))
+
+
+def write_timeseries(path: Path, result: SimResult) -> Path:
+    """Write one row per step; the format follows the suffix (``.parquet`` or ``.csv``).
+
+    Written with pyarrow from raw buffers (no pandas import on the ``rovtrack run`` path);
+    floats in the CSV round-trip exactly.
+    """
     path = Path(path)
-    table = pa.table(result.columns())
     if path.suffix == ".parquet":
         import pyarrow.parquet as pq
 
+        table = _arrow_table(result.columns())
         _atomic(path, lambda p: pq.write_table(table, p))
     elif path.suffix == ".csv":
         import pyarrow.csv as pacsv
 
+        table = _arrow_table(result.columns())
         _atomic(path, lambda p: pacsv.write_csv(table, p))
     else:
         raise ValueError(f"unknown time-series format {path.suffix!r} (use .parquet or .csv)")
