@@ -55,7 +55,7 @@ _PACKAGE = Path(__file__).resolve().parent
 _STAMP = "rovtrack-laws.sha256"
 
 
-def law(fn=None, **options):
+def law(fn=None, *, inline: bool = False, **options):
     """``numba.njit`` with rovtrack's options: ``cache=True``, ``error_model="numpy"`` and no
     reference counting (``_nrt=False``).
 
@@ -63,8 +63,21 @@ def law(fn=None, **options):
     passed in. That is the point: with NRT on, every array variable an inlined law binds is
     reference-counted with atomic operations, and those took ~80 % of the step (measured;
     docs/engine.md). Borrowed arrays need no counting.
+
+    ``inline=True`` inlines the law into its callers *in LLVM* (numba's ``forceinline``: the
+    function gets LLVM's ``alwaysinline`` attribute), not in numba's IR (``inline="always"``).
+    The machine code is the same, but each law is typed and lowered once instead of once per
+    call site: the engine's cold compile went from ~110 s to ~30 s of CPU with no change in
+    speed (docs/engine.md). ``forceinline`` is inherited by the functions a law calls unless
+    they set it, so every law states it: a law without ``inline=True`` stays a call.
     """
-    settings = {"cache": True, "error_model": "numpy", "_nrt": False, **options}
+    settings = {
+        "cache": True,
+        "error_model": "numpy",
+        "_nrt": False,
+        "forceinline": bool(inline),
+        **options,
+    }
     if fn is None:
         return lambda f: njit(**settings)(f)
     return njit(**settings)(fn)
@@ -116,7 +129,7 @@ def guard_cache() -> bool:
 guard_cache()
 
 
-@law(inline="always")
+@law(inline=True)
 def standard_normal():
     """One draw of N(0, 1) from the calling thread's numba random stream.
 

@@ -31,18 +31,18 @@ MODE_CONTROLLED, MODE_WRENCH, MODE_THRUST = (
 )
 
 
-@law(inline="always")
+@law(inline=True)
 def _pid(tag):
     return tag == pid.PID_TAG or tag == pid.NDO_PID_TAG or tag == pid.FL_PID_TAG
 
 
-@law(inline="always")
+@law(inline=True)
 def _sliding(tag):
     return tag == sliding.DSMC_TAG or tag == sliding.STDSMC_TAG or tag == sliding.NDO_STDSMC_TAG
 
 
 # -- controllers --------------------------------------------------------------------------------
-@law(inline="always")
+@law(inline=True)
 def control_reset(tag, p, z, nu4):
     """Restore a controller's initial state (``nu4``: the initial u, v, w, r)."""
     if _sliding(tag):
@@ -53,7 +53,7 @@ def control_reset(tag, p, z, nu4):
         raise ValueError("unknown controller tag")
 
 
-@law(inline="always")
+@law(inline=True)
 def control_command(tag, p, z, eta4, nu4, ref, k, tau4, tau_req, u_direct, scratch):
     """Run a controller's command law at step ``k``; return what it produced (``MODE_*``).
 
@@ -72,7 +72,7 @@ def control_command(tag, p, z, eta4, nu4, ref, k, tau4, tau_req, u_direct, scrat
     raise ValueError("unknown controller tag")
 
 
-@law(inline="always")
+@law(inline=True)
 def control_estimate(tag, z, est):
     """Copy the controller's disturbance estimate into ``est``; False when it has none."""
     if tag == sliding.NDO_STDSMC_TAG:
@@ -88,7 +88,7 @@ def control_estimate(tag, z, est):
     raise ValueError("unknown controller tag")
 
 
-@law(inline="always")
+@law(inline=True)
 def control_update(tag, p, z, nu4, tau_T4, dt, scratch):
     """Advance a controller's internal state with this step's ``nu`` and applied force."""
     if _sliding(tag):
@@ -100,7 +100,7 @@ def control_update(tag, p, z, nu4, tau_T4, dt, scratch):
 
 
 # -- allocation ---------------------------------------------------------------------------------
-@law(inline="always")
+@law(inline=True)
 def allocate(tag, p, table, m, n, tau, u_cmd, u, sat, tau_T, free, tau_r):
     """Allocate the generalized force ``tau`` (n,) over ``m`` thrusters."""
     if tag == PINV_CLIP_TAG:
@@ -112,7 +112,7 @@ def allocate(tag, p, table, m, n, tau, u_cmd, u, sat, tau_T, free, tau_r):
 
 
 # -- disturbances -------------------------------------------------------------------------------
-@law(inline="always")
+@law(inline=True)
 def disturbance(tag, frame, p, q, n, t, eta, att, memo, out):
     """Disturbance ``q``'s body-frame generalized force (n,) at ``(t, eta)`` into ``out``.
 
@@ -133,7 +133,7 @@ def disturbance(tag, frame, p, q, n, t, eta, att, memo, out):
 
 
 # -- plants -------------------------------------------------------------------------------------
-@law(inline="always")
+@law(inline=True)
 def attitude(tag, eta, att):
     """The trigonometry of ``J(eta)`` a stage's laws share."""
     if tag == dof4.TAG:
@@ -144,7 +144,7 @@ def attitude(tag, eta, att):
         raise ValueError("unknown plant tag")
 
 
-@law(inline="always")
+@law(inline=True)
 def derivative(tag, p, eta, nu, att, thrust, tau_d, scratch, eta_dot, nu_dot, s):
     """The plant's state derivative into row ``s`` of ``eta_dot``, ``nu_dot``."""
     if tag == dof4.TAG:
@@ -155,7 +155,7 @@ def derivative(tag, p, eta, nu, att, thrust, tau_d, scratch, eta_dot, nu_dot, s)
         raise ValueError("unknown plant tag")
 
 
-@law(inline="always")
+@law(inline=True)
 def derivative_in_current(
     tag, p, eta, nu, nu_c, nu_c_dot, att, thrust, tau_d, scratch, eta_dot, nu_dot, s
 ):

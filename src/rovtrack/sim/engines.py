@@ -66,7 +66,8 @@ def _execute(packed, log_every: int, n_log: int, workers: int | None):
             numba.set_num_threads(threads)
             kernel.run_batch(*args)
     else:
-        kernel.run_serial(*args)
+        for r in range(runs):
+            reason[r], step[r] = kernel.run_one(packed, r, ws, log_every, series[r], final[r])
     return series, ws.acc, reason, step, final
 
 

@@ -2,8 +2,11 @@
 
 :func:`run_one` is the step order of :mod:`rovtrack.sim.step` in a compiled loop, the
 controller chosen by its tag (:mod:`rovtrack.sim.dispatch`); :func:`run_batch` runs one row of
-a packed batch per run with ``prange``; :func:`run_serial` the same on the calling thread. A
-run in a batch computes exactly what it computes alone, and what the Python loop computes.
+a packed batch per run with ``prange``. On one thread the engine calls :func:`run_one` from
+Python once per run (``engines._execute``): a compiled serial loop around it would cost a
+second optimization of the whole kernel at the first run (~6 s of CPU) to save microseconds
+per run. A run in a batch computes exactly what it computes alone, and what the Python loop
+computes.
 """
 
 from __future__ import annotations
@@ -100,11 +103,4 @@ def run_one(packed, r, ws, log_every, series, final):
 def run_batch(packed, ws, log_every, series, reason, step, final):
     """Every run of ``packed`` over numba's threads; outputs have one leading row per run."""
     for r in prange(packed.ints.shape[0]):
-        reason[r], step[r] = run_one(packed, r, ws, log_every, series[r], final[r])
-
-
-@law
-def run_serial(packed, ws, log_every, series, reason, step, final):
-    """:func:`run_batch` on the calling thread (single runs: no thread pool to start)."""
-    for r in range(packed.ints.shape[0]):
         reason[r], step[r] = run_one(packed, r, ws, log_every, series[r], final[r])

@@ -104,13 +104,13 @@ from .layout import (
 _COS_PITCH_LIMIT = math.sin(PITCH_SINGULARITY_MARGIN)
 
 
-@law(inline="always")
+@law(inline=True)
 def controlled_axis(n, i):
     """Index in an ``n``-DoF vector of the controlled component ``i`` (x, y, z, psi)."""
     return i if (n == 4 or i < 3) else 5
 
 
-@law(inline="always")
+@law(inline=True)
 def gather_controlled(n, x):
     """The controlled components (rows ``X_ETA4``, ``X_NU4``) of the state."""
     for i in range(4):
@@ -143,7 +143,7 @@ def start(ints, env, eta0, nu0, x, memo, acc):
         currents.initial(env[ENV_CURRENT:ENV_SENSORS], x[X_CUR1])
 
 
-@law(inline="always")
+@law(inline=True)
 def sense(k, ints, sim, env, x, ring):
     """Step 0: the sensors' measurements of step ``k`` (rows ``X_ETA_M``, ``X_NU_M``) and the
     controlled components the controller reads (``X_ETA4``, ``X_NU4``); without sensors the
@@ -170,7 +170,7 @@ def sense(k, ints, sim, env, x, ring):
         x[X_NU4, i] = x[X_NU_M, a]
 
 
-@law(inline="always")
+@law(inline=True)
 def stage_derivative(ints, sim, plant, kinds, dist, memo, env, x, t, state, tau_d, s):
     """Stage ``s``'s slopes (rows ``X_KE + s``, ``X_KN + s``) at time ``t`` and the state in
     rows ``state`` (eta) and ``state + 1`` (nu), ``tau_T`` held.
@@ -237,7 +237,7 @@ def stage_derivative(ints, sim, plant, kinds, dist, memo, env, x, t, state, tau_
     )
 
 
-@law(inline="always")
+@law(inline=True)
 def actuate(mode, k, ints, sim, alloc, table, env, x, th):
     """Step 3: the generalized force asked for, allocated and saturated, then delivered;
     ``OK`` or ``NONFINITE_COMMAND``.
@@ -324,7 +324,7 @@ def actuate(mode, k, ints, sim, alloc, table, env, x, th):
     return OK
 
 
-@law(inline="always")
+@law(inline=True)
 def first_stage(k, ints, sim, plant, kinds, dist, memo, env, x):
     """The current's step (rows ``X_CUR0``, ``X_CUR1`` become ``v_k``, ``v_{k+1}``) and RK4
     stage 1 of step ``k`` (slopes ``X_KE``, ``X_KN``; the logged ``X_TAU_D``)."""
@@ -333,7 +333,7 @@ def first_stage(k, ints, sim, plant, kinds, dist, memo, env, x):
     stage_derivative(ints, sim, plant, kinds, dist, memo, env, x, k * sim[F_DT], X_ETA, X_TAU_D, 0)
 
 
-@law(inline="always")
+@law(inline=True)
 def record(k, has_estimate, log_every, ref, series, ints, nominal, x, th, acc):
     """The records of step ``k``: ``tau_L``, the error, the log row, the metric accumulators;
     ``OK``, or ``NONFINITE_FORCE`` when the applied force, the disturbance or ``tau_L`` is not
@@ -374,7 +374,7 @@ def record(k, has_estimate, log_every, ref, series, ints, nominal, x, th, acc):
     return OK
 
 
-@law(inline="always")
+@law(inline=True)
 def log_row(n, m, ref, k, series, r, x, th):
     """Write step ``k``'s logged values into row ``r`` of ``series`` (``layout.series_offsets``)."""
     o = series_offsets(n, m)
@@ -405,7 +405,7 @@ def log_row(n, m, ref, k, series, r, x, th):
         series[r, o[16] + i] = x[X_CUR0, i]
 
 
-@law(inline="always")
+@law(inline=True)
 def advance(t, ints, sim, plant, kinds, dist, memo, env, x):
     """RK4 stages 2-4 of the step from ``t`` (stage 1 is :func:`first_stage`), the new state.
 
@@ -432,7 +432,7 @@ def advance(t, ints, sim, plant, kinds, dist, memo, env, x):
     return divergence_reason(n, sim, x[X_ETA], x[X_NU], x[X_INFO])
 
 
-@law(inline="always")
+@law(inline=True)
 def divergence_reason(n, sim, eta, nu, info):
     """Why the state left the envelope (``layout`` reasons), or ``OK``; the value in info[0].
 
