@@ -55,29 +55,45 @@ _PACKAGE = Path(__file__).resolve().parent
 _STAMP = "rovtrack-laws.sha256"
 
 
-def law(fn=None, *, inline: bool = False, **options):
-    """``numba.njit`` with rovtrack's options: ``cache=True``, ``error_model="numpy"`` and no
-    reference counting (``_nrt=False``).
+#: How a law may be inlined into its callers (:func:`law`'s ``inline``).
+INLINE_MODES = (False, "ir", "llvm")
+
+
+def law(fn=None, *, inline: bool | str = False, **options):
+    """``numba.njit`` with rovtrack's options: ``cache=True``, ``error_model="numpy"``, no
+    reference counting (``_nrt=False``) and no C-callable wrapper (``no_cfunc_wrapper``:
+    nothing takes a law's address).
 
     Without numba's runtime (NRT) a law cannot allocate an array; every array it uses is
     passed in. That is the point: with NRT on, every array variable an inlined law binds is
     reference-counted with atomic operations, and those took ~80 % of the step (measured;
     docs/engine.md). Borrowed arrays need no counting.
 
-    ``inline=True`` inlines the law into its callers *in LLVM* (numba's ``forceinline``: the
-    function gets LLVM's ``alwaysinline`` attribute), not in numba's IR (``inline="always"``).
-    The machine code is the same, but each law is typed and lowered once instead of once per
-    call site: the engine's cold compile went from ~110 s to ~30 s of CPU with no change in
-    speed (docs/engine.md). ``forceinline`` is inherited by the functions a law calls unless
-    they set it, so every law states it: a law without ``inline=True`` stays a call.
+    ``inline`` says how the law reaches its callers' machine code:
+
+    - ``False``: a call (the controllers' laws, the drivers);
+    - ``"llvm"``: inlined by LLVM (numba's ``forceinline``, LLVM's ``alwaysinline``): the law
+      is typed and lowered once, and LLVM pastes its optimized code into each caller;
+    - ``"ir"``: inlined in numba's IR (numba's ``inline="always"``), for helpers of a few
+      lines, which then cost no compilation unit of their own.
+
+    Both give the speed of one hand-inlined kernel; inlining everything in numba's IR, as
+    rovtrack 0.2 did, made the cold compile ~4x longer (docs/engine.md, "Compilation").
+    ``forceinline`` is inherited by the functions a law calls unless they set it, so every
+    law states it.
     """
+    if inline not in INLINE_MODES:
+        raise ValueError(f"inline must be one of {INLINE_MODES}, not {inline!r}")
     settings = {
         "cache": True,
         "error_model": "numpy",
         "_nrt": False,
-        "forceinline": bool(inline),
+        "no_cfunc_wrapper": True,
+        "forceinline": inline == "llvm",
         **options,
     }
+    if inline == "ir":
+        settings["inline"] = "always"
     if fn is None:
         return lambda f: njit(**settings)(f)
     return njit(**settings)(fn)
@@ -129,7 +145,7 @@ def guard_cache() -> bool:
 guard_cache()
 
 
-@law(inline=True)
+@law(inline="ir")
 def standard_normal():
     """One draw of N(0, 1) from the calling thread's numba random stream.
 

@@ -89,7 +89,7 @@ def no_current() -> np.ndarray:
     return np.zeros(BLOCK_SIZE)
 
 
-@law(inline=True)
+@law(inline="llvm")
 def initial(c, out):
     """The current at ``t = 0`` into ``out`` (3): the mean, plus a stationary draw if random."""
     tag = c[C_KIND]
@@ -102,7 +102,7 @@ def initial(c, out):
         raise ValueError("unknown current tag")
 
 
-@law(inline=True)
+@law(inline="llvm")
 def advance(c, dt, now, following):
     """One step: ``now`` takes the value of ``following`` (``v_k``), ``following`` becomes
     ``v_{k+1}`` (see the module)."""
@@ -117,7 +117,7 @@ def advance(c, dt, now, following):
             following[i] = mean + (now[i] - mean) * a + c[C_SIGMA + i] * b * w
 
 
-@law(inline=True)
+@law(inline="llvm")
 def body_current(n, att6, att4_c, att4_s, nu, now, following, frac, dt, nu_c, nu_c_dot):
     """``nu_c`` and its rate ``nu_c_dot`` (body, n each) a fraction ``frac`` into the step.
 

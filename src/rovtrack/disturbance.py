@@ -41,7 +41,7 @@ class Disturbance(Protocol):
 
 
 # -- laws ---------------------------------------------------------------------------------------
-@law(inline=True)
+@law(inline="llvm")
 def _into_axes(n, f0, f1, f2, moment_z, out):
     """``[f0, f1, f2, moment_z]`` into ``n`` generalized axes (no roll or pitch moment)."""
     out[0] = f0
@@ -55,7 +55,7 @@ def _into_axes(n, f0, f1, f2, moment_z, out):
         out[5] = moment_z
 
 
-@law(inline=True)
+@law(inline="llvm")
 def _polynomial(p, q, a, X, Y, Z, XX, YY, ZZ):
     """One cable force component: the 7 coefficients at ``p[q, a:]`` summed in term order."""
     v = p[q, a] * 1.0
@@ -67,7 +67,7 @@ def _polynomial(p, q, a, X, Y, Z, XX, YY, ZZ):
     return v + p[q, a + 6] * ZZ
 
 
-@law(inline=True)
+@law(inline="ir")
 def cable(p, q, n, eta, out):
     """TMS cable force (paper §4.1, its ref. [38]): polynomials of the position (X, Y, Z).
 
@@ -82,7 +82,7 @@ def cable(p, q, n, eta, out):
     _into_axes(n, fx, fy, fz, p[q, 21] * (fx + fy + fz), out)
 
 
-@law(inline=True)
+@law(inline="ir")
 def sinusoid(p, q, n, t, memo, out):
     """``amplitude * sin(omega t + phase)`` per axis; row ``q`` of ``p``: amplitude, omega,
     phase (n each).
@@ -98,14 +98,14 @@ def sinusoid(p, q, n, t, memo, out):
         out[i] = memo[q, 1 + i]
 
 
-@law(inline=True)
+@law(inline="ir")
 def constant(p, q, n, out):
     """A constant generalized force, row ``q`` of ``p``."""
     for i in range(n):
         out[i] = p[q, i]
 
 
-@law(inline=True)
+@law(inline="llvm")
 def inertial_to_body(n, att, f):
     """Rotate an inertial-frame force ``f`` (n,) into the body frame, in place.
 

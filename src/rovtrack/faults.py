@@ -114,7 +114,7 @@ class ThrusterFaults:
         return block
 
 
-@law(inline=True)
+@law(inline="ir")
 def epoch(f, k):
     """The aware-allocation epoch of step ``k``: its block offset in ``f`` (``F_EPOCH + 9 e``),
     or -1 before the first fault (healthy allocation)."""
@@ -126,7 +126,7 @@ def epoch(f, k):
     return found
 
 
-@law(inline=True)
+@law(inline="llvm")
 def deliver(f, k, m, force, state, now):
     """Apply the faults active at step ``k`` to the delivered thrusts ``force`` (m, the step's
     mean), ``now`` (m, at the step's start) and the thruster-dynamics state ``state`` (m; a

@@ -23,7 +23,7 @@ TWO_PI = 2.0 * math.pi
 PITCH_SINGULARITY_MARGIN = math.radians(1.0)
 
 
-@law(inline=True)
+@law(inline="ir")
 def sign(x):
     """``sign(x)``: -1, 0 or 1 (docs/spec.md §1: sign(0) = 0); NaN gives 0."""
     if x > 0.0:
@@ -33,19 +33,19 @@ def sign(x):
     return 0.0
 
 
-@law(inline=True)
+@law(inline="ir")
 def signed_sqrt(x):
     """``|x|^(1/2) sign(x)``, the super-twisting term of (21) and (33)."""
     return math.sqrt(abs(x)) * sign(x)
 
 
-@law(inline=True)
+@law(inline="ir")
 def wrap(a):
     """Wrap an angle (rad) to ``[-pi, pi)``: ``(a + pi) mod 2 pi - pi`` (floor modulo)."""
     return (a + math.pi) % TWO_PI - math.pi
 
 
-@law(inline=True)
+@law(inline="llvm")
 def rotation_zyx(cf, sf, ct, st, cp, sp, R, o):
     """``R_zyx(phi, theta, psi)`` (body to NED; Fossen 2021 (2.18)) into ``R[o:o+9]`` row-major.
 
@@ -62,7 +62,7 @@ def rotation_zyx(cf, sf, ct, st, cp, sp, R, o):
     R[o + 8] = ct * cf
 
 
-@law(inline=True)
+@law(inline="ir")
 def euler_rates(cf, sf, ct, st, nu, eta_dot, s):
     """``T_zyx(phi, theta) [p, q, r]`` into ``eta_dot[s, 3:6]`` (Fossen 2021 (2.41)).
 
@@ -75,7 +75,7 @@ def euler_rates(cf, sf, ct, st, nu, eta_dot, s):
     eta_dot[s, 5] = (sf / ct) * q + (cf / ct) * r
 
 
-@law(inline=True)
+@law(inline="ir")
 def transpose_rotate(R, o, v, i):
     """``R^T v[i:i+3]`` in place (NED to body), ``R`` row-major at ``R[o:o+9]``."""
     v0, v1, v2 = v[i], v[i + 1], v[i + 2]

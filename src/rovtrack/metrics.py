@@ -35,7 +35,7 @@ def axes_of(dof: int) -> tuple[str, ...]:
     return AXES_6DOF if dof == 6 else AXES_4DOF
 
 
-@law(inline=True)
+@law(inline="llvm")
 def accumulate(acc, k, n, error, has_estimate, est, tau_L, m, u, sat):
     """Add step ``k``'s error (n,), observer error (4,) and thrusts (m,) to ``acc``.
 

@@ -171,7 +171,7 @@ def ring_size(block: np.ndarray) -> int:
     return int(np.max(delay // period)) + 2
 
 
-@law(inline=True)
+@law(inline="llvm")
 def measure(s, k, n, dt, eta, nu, ring, eta_m, nu_m, att, rate):
     """The measurements of step ``k`` into ``eta_m``, ``nu_m`` (n each; see the module).
 
@@ -207,7 +207,7 @@ def measure(s, k, n, dt, eta, nu, ring, eta_m, nu_m, att, rate):
             eta_m[slot] += s[S_GAIN + slot] * (held - ring[j % q, SLOTS + slot])
 
 
-@law(inline=True)
+@law(inline="llvm")
 def dead_reckon(n, dt, eta_hat, nu_m, att, rate):
     """``eta_hat += dt J(eta_hat) nu_m``, with the plant's own kinematics (``pose_rate`` of
     :mod:`rovtrack.vehicle.dof4` / ``dof6``); ``att`` (13) and ``rate`` (1, >= n) are scratch."""

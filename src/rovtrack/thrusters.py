@@ -36,7 +36,7 @@ def pack_block(pinv: np.ndarray, matrix: np.ndarray, lower, upper) -> np.ndarray
     return np.concatenate([pinv.ravel(), matrix.ravel(), lower, upper])
 
 
-@law(inline=True)
+@law(inline="ir")
 def pseudo_inverse_thrusts(p, m, n, tau, u_cmd):
     """``u_cmd = pinv(B_T) tau``, each row summed left to right."""
     for j in range(m):
@@ -46,7 +46,7 @@ def pseudo_inverse_thrusts(p, m, n, tau, u_cmd):
         u_cmd[j] = a
 
 
-@law(inline=True)
+@law(inline="ir")
 def apply(p, m, n, u, tau_T):
     """``tau_T = B_T u``, each row summed left to right."""
     b = m * n
@@ -57,7 +57,7 @@ def apply(p, m, n, u, tau_T):
         tau_T[i] = a
 
 
-@law(inline=True)
+@law(inline="llvm")
 def saturate_and_apply(p, m, n, u, sat, tau_T):
     """Clip ``u`` into the limits in place, flag saturated thrusters, ``tau_T = B_T u``."""
     lo = 2 * m * n
@@ -71,13 +71,13 @@ def saturate_and_apply(p, m, n, u, sat, tau_T):
     apply(p, m, n, u, tau_T)
 
 
-@law(inline=True)
+@law(inline="ir")
 def dynamics_offset(m, n):
     """Where the thruster-dynamics block starts in a run's allocation row (after the limits)."""
     return 2 * m * n + 2 * m
 
 
-@law(inline=True)
+@law(inline="llvm")
 def curve_thrust(p, c, u):
     """The thrust a thruster delivers when asked for ``u`` N, through the thrust curve at
     ``p[c:]`` (``ThrusterDynamics.pack``): the command ``u`` maps to on the curve (its inverse;
@@ -107,7 +107,7 @@ def curve_thrust(p, c, u):
     return scale * (p[thr + i] + f * (p[thr + i + 1] - p[thr + i]))
 
 
-@law(inline=True)
+@law(inline="llvm")
 def respond(p, m, n, dt, u, state, force, now):
     """Thruster dynamics over one step (``ThrusterDynamics``): the thrust each thruster delivers.
 
@@ -159,7 +159,7 @@ def respond(p, m, n, dt, u, state, force, now):
         force[j] = mean
 
 
-@law(inline=True)
+@law(inline="ir")
 def pinv_clip(p, m, n, tau, u_cmd, u, sat, tau_T):
     """Paper-mode allocation: ``u = clip(pinv(B_T) tau)``, ``tau_T = B_T u``."""
     pseudo_inverse_thrusts(p, m, n, tau, u_cmd)
@@ -168,7 +168,7 @@ def pinv_clip(p, m, n, tau, u_cmd, u, sat, tau_T):
     saturate_and_apply(p, m, n, u, sat, tau_T)
 
 
-@law(inline=True)
+@law(inline="llvm")
 def redistribute(p, table, m, n, tau, u, free, tau_r):
     """Redistributed pseudo-inverse, in place on ``u = pinv(B_T) tau``.
 
@@ -212,7 +212,7 @@ def redistribute(p, table, m, n, tau, u, free, tau_r):
                 u[j] = a
 
 
-@law(inline=True)
+@law(inline="ir")
 def redistributed(p, table, m, n, tau, u_cmd, u, sat, tau_T, free, tau_r):
     """Redistributed allocation: ``pinv_clip`` with :func:`redistribute` before the clip."""
     pseudo_inverse_thrusts(p, m, n, tau, u_cmd)

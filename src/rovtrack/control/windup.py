@@ -16,7 +16,7 @@ from .._jit import law
 ANTI_WINDUP_RTOL = 1e-6
 
 
-@law(inline=True)
+@law(inline="ir")
 def tolerance(z, o):
     """``ANTI_WINDUP_RTOL max_j |tau_c_j|`` of the last command ``z[o:o+4]``."""
     tau_max = 0.0
@@ -25,7 +25,7 @@ def tolerance(z, o):
     return ANTI_WINDUP_RTOL * tau_max
 
 
-@law(inline=True)
+@law(inline="ir")
 def held(conditional, z, o, tau_applied, i):
     """Whether body axis ``i`` holds its integrals this step (``z[o:o+4]``: the command)."""
     if not conditional:
@@ -33,7 +33,7 @@ def held(conditional, z, o, tau_applied, i):
     return abs(tau_applied[i] - z[o + i]) > tolerance(z, o)
 
 
-@law(inline=True)
+@law(inline="ir")
 def outer_held(conditional, z, o, tau_applied, i):
     """Whether the inertial (outer-loop) integral of axis ``i`` is held: x and y together."""
     if i < 2:

@@ -31,39 +31,46 @@ MODE_CONTROLLED, MODE_WRENCH, MODE_THRUST = (
 )
 
 
-@law(inline=True)
+@law(inline="ir")
 def _pid(tag):
     return tag == pid.PID_TAG or tag == pid.NDO_PID_TAG or tag == pid.FL_PID_TAG
 
 
-@law(inline=True)
+@law(inline="ir")
 def _sliding(tag):
     return tag == sliding.DSMC_TAG or tag == sliding.STDSMC_TAG or tag == sliding.NDO_STDSMC_TAG
 
 
 # -- controllers --------------------------------------------------------------------------------
-@law(inline=True)
-def control_reset(tag, p, z, nu4):
-    """Restore a controller's initial state (``nu4``: the initial u, v, w, r)."""
+@law(inline="llvm")
+def control_reset(baselines, tag, p, z, nu4):
+    """Restore a controller's initial state (``nu4``: the initial u, v, w, r).
+
+    ``baselines``: None when every controller of the launch is one of the paper's sliding
+    modes (the PID and open-loop laws are then not compiled; ``step``'s markers), else True.
+    """
     if _sliding(tag):
         sliding.reset(tag, p, z, nu4)
-    elif _pid(tag):
+    elif baselines is not None and _pid(tag):
         pid.reset(tag, p, z, nu4)
-    elif tag != openloop.OPEN_LOOP_TAG:
+    elif baselines is None or tag != openloop.OPEN_LOOP_TAG:
         raise ValueError("unknown controller tag")
 
 
-@law(inline=True)
-def control_command(tag, p, z, eta4, nu4, ref, k, tau4, tau_req, u_direct, scratch):
+@law(inline="llvm")
+def control_command(baselines, tag, p, z, eta4, nu4, ref, k, tau4, tau_req, u_direct, scratch):
     """Run a controller's command law at step ``k``; return what it produced (``MODE_*``).
 
     ``ref[k]`` is the step's ``[eta_d, eta_d_dot]``. ``MODE_CONTROLLED``: ``[X, Y, Z, N]`` in
     ``tau4``; ``MODE_WRENCH``: a full generalized force in ``tau_req``; ``MODE_THRUST``: thrusts
-    in ``u_direct``. ``scratch``: ``sliding.SCRATCH`` floats.
+    in ``u_direct``. ``scratch``: ``sliding.SCRATCH`` floats. ``baselines``: as in
+    :func:`control_reset`.
     """
     if _sliding(tag):
         sliding.command(tag, p, z, eta4, nu4, ref, k, tau4, scratch)
         return MODE_CONTROLLED
+    if baselines is None:
+        raise ValueError("unknown controller tag")
     if _pid(tag):
         pid.command(tag, p, z, eta4, nu4, ref, k, tau4, scratch)
         return MODE_CONTROLLED
@@ -72,14 +79,14 @@ def control_command(tag, p, z, eta4, nu4, ref, k, tau4, tau_req, u_direct, scrat
     raise ValueError("unknown controller tag")
 
 
-@law(inline=True)
-def control_estimate(tag, z, est):
+@law(inline="llvm")
+def control_estimate(baselines, tag, z, est):
     """Copy the controller's disturbance estimate into ``est``; False when it has none."""
     if tag == sliding.NDO_STDSMC_TAG:
         for i in range(4):
             est[i] = z[sliding.Z_EST + i]
         return True
-    if tag == pid.NDO_PID_TAG:
+    if baselines is not None and tag == pid.NDO_PID_TAG:
         for i in range(4):
             est[i] = z[pid.Z_EST + i]
         return True
@@ -88,31 +95,36 @@ def control_estimate(tag, z, est):
     raise ValueError("unknown controller tag")
 
 
-@law(inline=True)
-def control_update(tag, p, z, nu4, tau_T4, dt, scratch):
-    """Advance a controller's internal state with this step's ``nu`` and applied force."""
+@law(inline="llvm")
+def control_update(baselines, tag, p, z, nu4, tau_T4, dt, scratch):
+    """Advance a controller's internal state with this step's ``nu`` and applied force
+    (``baselines``: as in :func:`control_reset`)."""
     if _sliding(tag):
         sliding.update(tag, p, z, nu4, tau_T4, dt, scratch)
-    elif _pid(tag):
+    elif baselines is not None and _pid(tag):
         pid.update(tag, p, z, nu4, tau_T4, dt, scratch)
-    elif tag != openloop.OPEN_LOOP_TAG:
+    elif baselines is None or tag != openloop.OPEN_LOOP_TAG:
         raise ValueError("unknown controller tag")
 
 
 # -- allocation ---------------------------------------------------------------------------------
-@law(inline=True)
-def allocate(tag, p, table, m, n, tau, u_cmd, u, sat, tau_T, free, tau_r):
-    """Allocate the generalized force ``tau`` (n,) over ``m`` thrusters."""
+@law(inline="llvm")
+def allocate(redistributing, tag, p, table, m, n, tau, u_cmd, u, sat, tau_T, free, tau_r):
+    """Allocate the generalized force ``tau`` (n,) over ``m`` thrusters.
+
+    ``redistributing``: None when every allocator of the launch is the paper's pseudo-inverse
+    (the redistributed allocator is then not compiled; ``step``'s markers), else True.
+    """
     if tag == PINV_CLIP_TAG:
         pinv_clip(p, m, n, tau, u_cmd, u, sat, tau_T)
-    elif tag == REDISTRIBUTED_TAG:
+    elif redistributing is not None and tag == REDISTRIBUTED_TAG:
         redistributed(p, table, m, n, tau, u_cmd, u, sat, tau_T, free, tau_r)
     else:
         raise ValueError("unknown allocator tag")
 
 
 # -- disturbances -------------------------------------------------------------------------------
-@law(inline=True)
+@law(inline="llvm")
 def disturbance(tag, frame, p, q, n, t, eta, att, memo, out):
     """Disturbance ``q``'s body-frame generalized force (n,) at ``(t, eta)`` into ``out``.
 
@@ -133,38 +145,44 @@ def disturbance(tag, frame, p, q, n, t, eta, att, memo, out):
 
 
 # -- plants -------------------------------------------------------------------------------------
-@law(inline=True)
-def attitude(tag, eta, att):
-    """The trigonometry of ``J(eta)`` a stage's laws share."""
+@law(inline="llvm")
+def attitude(six, tag, eta, att):
+    """The trigonometry of ``J(eta)`` a stage's laws share.
+
+    ``six``: None when the launch has no 6-DoF plant (the 6-DoF laws are then not compiled;
+    ``step``'s markers), else True.
+    """
     if tag == dof4.TAG:
         dof4.attitude(eta, att)
-    elif tag == dof6.TAG:
+    elif six is not None and tag == dof6.TAG:
         dof6.attitude(eta, att)
     else:
         raise ValueError("unknown plant tag")
 
 
-@law(inline=True)
-def derivative(tag, p, eta, nu, att, thrust, tau_d, scratch, eta_dot, nu_dot, s):
-    """The plant's state derivative into row ``s`` of ``eta_dot``, ``nu_dot``."""
+@law(inline="llvm")
+def derivative(six, tag, p, eta, nu, att, thrust, tau_d, scratch, eta_dot, nu_dot, s):
+    """The plant's state derivative into row ``s`` of ``eta_dot``, ``nu_dot`` (``six``: as in
+    :func:`attitude`)."""
     if tag == dof4.TAG:
         dof4.derivative(p, eta, nu, att, thrust, tau_d, scratch, eta_dot, nu_dot, s)
-    elif tag == dof6.TAG:
+    elif six is not None and tag == dof6.TAG:
         dof6.derivative(p, eta, nu, att, thrust, tau_d, scratch, eta_dot, nu_dot, s)
     else:
         raise ValueError("unknown plant tag")
 
 
-@law(inline=True)
+@law(inline="llvm")
 def derivative_in_current(
-    tag, p, eta, nu, nu_c, nu_c_dot, att, thrust, tau_d, scratch, eta_dot, nu_dot, s
+    six, tag, p, eta, nu, nu_c, nu_c_dot, att, thrust, tau_d, scratch, eta_dot, nu_dot, s
 ):
-    """The plant's state derivative in a current (body ``nu_c`` and its rate ``nu_c_dot``)."""
+    """The plant's state derivative in a current (body ``nu_c`` and its rate ``nu_c_dot``;
+    ``six``: as in :func:`attitude`)."""
     if tag == dof4.TAG:
         dof4.derivative_in_current(
             p, eta, nu, nu_c, nu_c_dot, att, thrust, tau_d, scratch, eta_dot, nu_dot, s
         )
-    elif tag == dof6.TAG:
+    elif six is not None and tag == dof6.TAG:
         dof6.derivative_in_current(
             p, eta, nu, nu_c, nu_c_dot, att, thrust, tau_d, scratch, eta_dot, nu_dot, s
         )

@@ -21,7 +21,7 @@ import numpy as np
 from ..disturbance import MEMO_SIZE
 from ..errors import RovtrackError, SimulationDiverged
 from ..metrics import compute_metrics, finish, non_finite_metric
-from .layout import I_DOF, I_STEPS, I_THRUSTERS, OK, series_width, workspace
+from .layout import I_DOF, I_STEPS, I_THRUSTERS, OK, markers, series_width, workspace
 from .loop import ClosedLoop, result_from_series, simulate
 from .pack import UnsupportedByCompiledEngine, pack
 from .result import SimResult
@@ -57,7 +57,7 @@ def _execute(packed, log_every: int, n_log: int, workers: int | None):
     reason = np.zeros(runs, dtype=np.int64)
     step = np.zeros(runs, dtype=np.int64)
     final = np.zeros((runs, 13))
-    args = (packed, ws, log_every, series, reason, step, final)
+    args = (packed, ws, log_every, series, reason, step, final, markers(packed))
     threads = _threads(workers)
     if runs > 1 and threads > 1:
         import numba
@@ -67,7 +67,9 @@ def _execute(packed, log_every: int, n_log: int, workers: int | None):
             kernel.run_batch(*args)
     else:
         for r in range(runs):
-            reason[r], step[r] = kernel.run_one(packed, r, ws, log_every, series[r], final[r])
+            reason[r], step[r] = kernel.run_one(
+                packed, r, ws, log_every, series[r], final[r], args[-1]
+            )
     return series, ws.acc, reason, step, final
 
 

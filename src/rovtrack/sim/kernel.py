@@ -40,9 +40,10 @@ from .step import actuate, advance, first_stage, record, sense, start
 
 
 @law
-def run_one(packed, r, ws, log_every, series, final):
+def run_one(packed, r, ws, log_every, series, final, markers):
     """Simulate run ``r`` of ``packed`` in workspace row ``r`` of ``ws``; return
-    ``(reason, step)`` (``OK, -1`` when complete).
+    ``(reason, step)`` (``OK, -1`` when complete). ``markers``: the launch's
+    :class:`~.layout.Markers` (what its laws may need; :mod:`rovtrack.sim.step`).
 
     ``series`` receives its log rows, ``ws.acc[r]`` its metric accumulators, ``ws.state[r]``
     its controller state and ``final`` (2 n + 1) the last state and the divergence value.
@@ -59,12 +60,14 @@ def run_one(packed, r, ws, log_every, series, final):
     dt = sim[F_DT]
     x, th, memo, acc, ring = ws.x[r], ws.th[r], ws.memo[r], ws.acc[r], ws.nav[r]
     env = packed.env[r]
-    start(ints, env, packed.init[r, :n], packed.init[r, n : 2 * n], x, memo, acc)
-    dispatch.control_reset(ctrl, control, state, x[X_NU4])
+    six, ocean, baselines, redistributing = markers
+    start(ints, env, packed.init[r, :n], packed.init[r, n : 2 * n], x, memo, acc, ocean)
+    dispatch.control_reset(baselines, ctrl, control, state, x[X_NU4])
     reason, at = OK, -1
     for k in range(ints[I_STEPS]):
-        sense(k, ints, sim, env, x, ring)
+        sense(k, ints, sim, env, x, ring, ocean)
         mode = dispatch.control_command(
+            baselines,
             ctrl,
             control,
             state,
@@ -77,18 +80,20 @@ def run_one(packed, r, ws, log_every, series, final):
             th[T_DIRECT],
             x[X_SCRATCH],
         )
-        has_estimate = dispatch.control_estimate(ctrl, state, x[X_EST])
-        reason = actuate(mode, k, ints, sim, alloc, table, env, x, th)
+        has_estimate = dispatch.control_estimate(baselines, ctrl, state, x[X_EST])
+        reason = actuate(mode, k, ints, sim, alloc, table, env, x, th, ocean, redistributing)
         if reason != OK:
             at = k
             break
-        first_stage(k, ints, sim, plant, kinds, dist, memo, env, x)
+        first_stage(k, ints, sim, plant, kinds, dist, memo, env, x, six, ocean)
         reason = record(k, has_estimate, log_every, ref, series, ints, nominal, x, th, acc)
         if reason != OK:
             at = k
             break
-        dispatch.control_update(ctrl, control, state, x[X_NU4], x[X_TAU_T4], dt, x[X_SCRATCH])
-        reason = advance(k * dt, ints, sim, plant, kinds, dist, memo, env, x)
+        dispatch.control_update(
+            baselines, ctrl, control, state, x[X_NU4], x[X_TAU_T4], dt, x[X_SCRATCH]
+        )
+        reason = advance(k * dt, ints, sim, plant, kinds, dist, memo, env, x, six, ocean)
         if reason != OK:
             at = k
             break
@@ -100,7 +105,7 @@ def run_one(packed, r, ws, log_every, series, final):
 
 
 @law(parallel=True)
-def run_batch(packed, ws, log_every, series, reason, step, final):
+def run_batch(packed, ws, log_every, series, reason, step, final, markers):
     """Every run of ``packed`` over numba's threads; outputs have one leading row per run."""
     for r in prange(packed.ints.shape[0]):
-        reason[r], step[r] = run_one(packed, r, ws, log_every, series[r], final[r])
+        reason[r], step[r] = run_one(packed, r, ws, log_every, series[r], final[r], markers)

@@ -17,7 +17,13 @@ import numpy as np
 
 from .. import currents, faults, sensors
 from .._jit import law
+from ..control.sliding import DSMC_TAG, NDO_STDSMC_TAG, STDSMC_TAG
 from ..metrics import A_THRUSTERS
+from ..thrusters import PINV_CLIP_TAG, dynamics_offset
+from ..vehicle import dof6
+
+#: The paper's controllers (:class:`Markers`: every other kind is a baseline).
+SLIDING_TAGS = (DSMC_TAG, STDSMC_TAG, NDO_STDSMC_TAG)
 
 # -- header of a run (one row of ``PackedRuns.ints``) --------------------------------------------
 I_PLANT, I_DOF, I_CTRL, I_ALLOC, I_THRUSTERS, I_STEPS, I_DISTS, I_REF, I_TABLE, I_SEED = range(10)
@@ -223,3 +229,43 @@ def workspace(packed: PackedBatch, memo_size: int) -> Workspace:
         packed.state.copy(),
         np.zeros((runs, ring, 2 * sensors.SLOTS)),
     )
+
+
+class Markers(NamedTuple):
+    """What the laws of one launch of the kernel may need; each field None or True.
+
+    A None field is a promise that no run of the launch uses the feature: numba then drops
+    its laws from the compiled code (a branch on an argument that is None is pruned before
+    typing; :mod:`rovtrack.sim.step`), so a launch compiles only what its runs use. A True
+    field only allows the feature; each run's tags and blocks still choose.
+
+    six : a 6-DoF plant.  ocean : a current, navigation sensors, thruster faults or thruster
+    dynamics.  baselines : a controller other than the paper's sliding modes (the PID
+    baselines, open loop).  redistributing : the redistributed allocator.
+    """
+
+    six: bool | None
+    ocean: bool | None
+    baselines: bool | None
+    redistributing: bool | None
+
+
+def markers(packed: PackedBatch) -> Markers:
+    """The :class:`Markers` of a launch of ``packed``'s runs."""
+    ints, env, alloc = packed.ints, packed.env, packed.alloc
+    ocean = (
+        np.any(env[:, ENV_CURRENT + currents.C_KIND] != currents.NONE_TAG)
+        or np.any(env[:, ENV_SENSORS + sensors.S_ON] != 0.0)
+        or np.any(env[:, ENV_FAULTS + faults.F_COUNT] > 0.0)
+        or any(
+            alloc[r, dynamics_offset(int(ints[r, I_THRUSTERS]), int(ints[r, I_DOF]))] != 0.0
+            for r in range(ints.shape[0])
+        )
+    )
+    found = (
+        np.any(ints[:, I_PLANT] == dof6.TAG),
+        ocean,
+        np.any(~np.isin(ints[:, I_CTRL], SLIDING_TAGS)),
+        np.any(ints[:, I_ALLOC] != PINV_CLIP_TAG),
+    )
+    return Markers(*(True if f else None for f in found))

@@ -38,6 +38,7 @@ from .layout import (
     X_TAU4,
     X_TAU_REQ,
     X_TAU_T4,
+    markers,
     series_columns,
     series_width,
     workspace,
@@ -226,19 +227,22 @@ def simulate(loop: ClosedLoop) -> SimResult:
     series = np.zeros((loop.steps, series_width(n, m)))
     ws = workspace(packed, MEMO_SIZE)
     x, th, memo, acc, ring = ws.x[0], ws.th[0], ws.memo[0], ws.acc[0], ws.nav[0]
-    start(run.ints, run.env, run.eta0, run.nu0, x, memo, acc)
-    model = (run.ints, run.sim, run.plant, run.dist_kinds, run.dist, memo, run.env, x)
+    six, ocean, _, redistributing = markers(packed)
+    start(run.ints, run.env, run.eta0, run.nu0, x, memo, acc, ocean)
+    model = (run.ints, run.sim, run.plant, run.dist_kinds, run.dist, memo, run.env, x, six, ocean)
     ctrl = loop.controller
     ctrl.reset(x[X_ETA4, :4].copy(), x[X_NU4, :4].copy())
     has_estimate = False
     for k in range(loop.steps):
-        sense(k, run.ints, run.sim, run.env, x, ring)
+        sense(k, run.ints, run.sim, run.env, x, ring, ocean)
         mode = _command(ctrl, x, th, k * dt, ref[k], n)
         estimate = ctrl.disturbance_estimate()
         if estimate is not None:
             x[X_EST, :4] = estimate
             has_estimate = True
-        reason = actuate(mode, k, run.ints, run.sim, run.alloc, run.table, run.env, x, th)
+        reason = actuate(
+            mode, k, run.ints, run.sim, run.alloc, run.table, run.env, x, th, ocean, redistributing
+        )
         if reason == OK:
             first_stage(k, *model)
             reason = record(

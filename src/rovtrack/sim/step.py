@@ -19,6 +19,17 @@ compiled batch loop) do exactly this:
 The paper's controllers see the 4 controlled components ``x, y, z, psi`` and ``u, v, w, r``
 (:func:`controlled_axis`); on a 6-DoF vehicle they ask for no roll or pitch moment.
 
+Some arguments of the stages and of :mod:`~rovtrack.sim.dispatch` are *markers*, each
+``None`` or ``True``, that the driver sets for a whole launch (:class:`~.layout.Markers`):
+``six`` is None when no run of the launch has a 6-DoF plant, ``ocean`` when none has a
+current, sensors, faults or thruster dynamics, ``baselines`` when every controller is one of
+the paper's sliding modes, ``redistributing`` when every allocator is the paper's
+pseudo-inverse. numba prunes a branch on an argument that is None before typing it, so the
+laws behind such a branch are not compiled at all: a paper-mode run compiles only the
+paper's laws. A marker that is True only allows the feature; each run's own tags and blocks
+still say whether it has it. (A law that branches on a marker is compiled on its own,
+``inline="llvm"``: numba's IR inliner does not prune.)
+
 The stages take the run's arrays one by one (the fields of :class:`~.layout.RunModel`) and the
 workspace matrices ``x`` (vectors, rows ``X_*``) and ``th`` (thrusts, rows ``T_*``), not
 ``NamedTuple`` s and not dozens of arrays: numba reference-counts every array variable an
@@ -104,13 +115,13 @@ from .layout import (
 _COS_PITCH_LIMIT = math.sin(PITCH_SINGULARITY_MARGIN)
 
 
-@law(inline=True)
+@law(inline="ir")
 def controlled_axis(n, i):
     """Index in an ``n``-DoF vector of the controlled component ``i`` (x, y, z, psi)."""
     return i if (n == 4 or i < 3) else 5
 
 
-@law(inline=True)
+@law(inline="ir")
 def gather_controlled(n, x):
     """The controlled components (rows ``X_ETA4``, ``X_NU4``) of the state."""
     for i in range(4):
@@ -120,7 +131,7 @@ def gather_controlled(n, x):
 
 
 @law
-def start(ints, env, eta0, nu0, x, memo, acc):
+def start(ints, env, eta0, nu0, x, memo, acc, ocean):
     """Set the initial state; zero the accumulators and the sinusoid memos; seed the run's
     random stream (when it draws: a Gauss-Markov current or noisy sensors) and set the
     current at ``t = 0``."""
@@ -139,16 +150,16 @@ def start(ints, env, eta0, nu0, x, memo, acc):
             memo[q, i] = math.nan
     if ints[I_SEED] >= 0:
         np.random.seed(ints[I_SEED])  # noqa: NPY002 -- numba compiles the legacy API only
-    if env[ENV_CURRENT + currents.C_KIND] != currents.NONE_TAG:
+    if ocean is not None and env[ENV_CURRENT + currents.C_KIND] != currents.NONE_TAG:
         currents.initial(env[ENV_CURRENT:ENV_SENSORS], x[X_CUR1])
 
 
-@law(inline=True)
-def sense(k, ints, sim, env, x, ring):
+@law(inline="llvm")
+def sense(k, ints, sim, env, x, ring, ocean):
     """Step 0: the sensors' measurements of step ``k`` (rows ``X_ETA_M``, ``X_NU_M``) and the
     controlled components the controller reads (``X_ETA4``, ``X_NU4``); without sensors the
     controller reads the true state (``gather_controlled``, already done)."""
-    if env[ENV_SENSORS + sensors.S_ON] == 0.0:
+    if ocean is None or env[ENV_SENSORS + sensors.S_ON] == 0.0:
         return
     n = ints[I_DOF]
     sensors.measure(
@@ -170,8 +181,8 @@ def sense(k, ints, sim, env, x, ring):
         x[X_NU4, i] = x[X_NU_M, a]
 
 
-@law(inline=True)
-def stage_derivative(ints, sim, plant, kinds, dist, memo, env, x, t, state, tau_d, s):
+@law(inline="llvm")
+def stage_derivative(ints, sim, plant, kinds, dist, memo, env, x, t, state, tau_d, s, six, ocean):
     """Stage ``s``'s slopes (rows ``X_KE + s``, ``X_KN + s``) at time ``t`` and the state in
     rows ``state`` (eta) and ``state + 1`` (nu), ``tau_T`` held.
 
@@ -184,15 +195,16 @@ def stage_derivative(ints, sim, plant, kinds, dist, memo, env, x, t, state, tau_
     att = x[X_ATT]
     part = x[X_PART]
     force = x[tau_d]
-    dispatch.attitude(tag, eta, att)
+    dispatch.attitude(six, tag, eta, att)
     for i in range(n):
         force[i] = 0.0
     for q in range(ints[I_DISTS]):
         dispatch.disturbance(kinds[q, 0], kinds[q, 1], dist, q, n, t, eta, att, memo, part)
         for i in range(n):
             force[i] = force[i] + part[i]
-    if env[ENV_CURRENT + currents.C_KIND] == currents.NONE_TAG:
+    if ocean is None or env[ENV_CURRENT + currents.C_KIND] == currents.NONE_TAG:
         dispatch.derivative(
+            six,
             tag,
             plant,
             eta,
@@ -221,6 +233,7 @@ def stage_derivative(ints, sim, plant, kinds, dist, memo, env, x, t, state, tau_
         x[X_NUC_DOT],
     )
     dispatch.derivative_in_current(
+        six,
         tag,
         plant,
         eta,
@@ -237,8 +250,8 @@ def stage_derivative(ints, sim, plant, kinds, dist, memo, env, x, t, state, tau_
     )
 
 
-@law(inline=True)
-def actuate(mode, k, ints, sim, alloc, table, env, x, th):
+@law(inline="llvm")
+def actuate(mode, k, ints, sim, alloc, table, env, x, th, ocean, redistributing):
     """Step 3: the generalized force asked for, allocated and saturated, then delivered;
     ``OK`` or ``NONFINITE_COMMAND``.
 
@@ -273,9 +286,10 @@ def actuate(mode, k, ints, sim, alloc, table, env, x, th):
         saturate_and_apply(alloc, m, n, u, th[T_SAT], x[X_TAU_T])
     else:
         fault = env[ENV_FAULTS:]
-        e = faults.epoch(fault, k)
-        if e < 0:
+        e = -1 if ocean is None else faults.epoch(fault, k)
+        if ocean is None or e < 0:
             dispatch.allocate(
+                redistributing,
                 ints[I_ALLOC],
                 alloc,
                 table,
@@ -293,6 +307,7 @@ def actuate(mode, k, ints, sim, alloc, table, env, x, th):
             for i in range(n):
                 x[X_TAU_A, i] = tau_req[i] - fault[e + 3 + i]
             dispatch.allocate(
+                redistributing,
                 ints[I_ALLOC],
                 alloc[int(fault[e + 1]) :],
                 table[int(fault[e + 2]) :],
@@ -307,14 +322,14 @@ def actuate(mode, k, ints, sim, alloc, table, env, x, th):
                 x[X_TAU_R],
             )
     delivered = False
-    if alloc[dynamics_offset(m, n)] != 0.0:  # thruster dynamics: the thrusters deliver
+    if ocean is not None and alloc[dynamics_offset(m, n)] != 0.0:  # thruster dynamics
         respond(alloc, m, n, sim[F_DT], u, th[T_STATE], th[T_FORCE], th[T_NOW])
         delivered = True
     else:
         for j in range(m):
             th[T_FORCE, j] = u[j]
             th[T_NOW, j] = u[j]
-    if env[ENV_FAULTS + faults.F_COUNT] > 0.0:
+    if ocean is not None and env[ENV_FAULTS + faults.F_COUNT] > 0.0:
         faults.deliver(env[ENV_FAULTS:], k, m, th[T_FORCE], th[T_STATE], th[T_NOW])
         delivered = True
     if delivered:
@@ -324,16 +339,17 @@ def actuate(mode, k, ints, sim, alloc, table, env, x, th):
     return OK
 
 
-@law(inline=True)
-def first_stage(k, ints, sim, plant, kinds, dist, memo, env, x):
+@law(inline="ir")
+def first_stage(k, ints, sim, plant, kinds, dist, memo, env, x, six, ocean):
     """The current's step (rows ``X_CUR0``, ``X_CUR1`` become ``v_k``, ``v_{k+1}``) and RK4
     stage 1 of step ``k`` (slopes ``X_KE``, ``X_KN``; the logged ``X_TAU_D``)."""
-    if env[ENV_CURRENT + currents.C_KIND] != currents.NONE_TAG:
+    if ocean is not None and env[ENV_CURRENT + currents.C_KIND] != currents.NONE_TAG:
         currents.advance(env[ENV_CURRENT:ENV_SENSORS], sim[F_DT], x[X_CUR0], x[X_CUR1])
-    stage_derivative(ints, sim, plant, kinds, dist, memo, env, x, k * sim[F_DT], X_ETA, X_TAU_D, 0)
+    t = k * sim[F_DT]
+    stage_derivative(ints, sim, plant, kinds, dist, memo, env, x, t, X_ETA, X_TAU_D, 0, six, ocean)
 
 
-@law(inline=True)
+@law(inline="llvm")
 def record(k, has_estimate, log_every, ref, series, ints, nominal, x, th, acc):
     """The records of step ``k``: ``tau_L``, the error, the log row, the metric accumulators;
     ``OK``, or ``NONFINITE_FORCE`` when the applied force, the disturbance or ``tau_L`` is not
@@ -374,7 +390,7 @@ def record(k, has_estimate, log_every, ref, series, ints, nominal, x, th, acc):
     return OK
 
 
-@law(inline=True)
+@law(inline="llvm")
 def log_row(n, m, ref, k, series, r, x, th):
     """Write step ``k``'s logged values into row ``r`` of ``series`` (``layout.series_offsets``)."""
     o = series_offsets(n, m)
@@ -405,8 +421,8 @@ def log_row(n, m, ref, k, series, r, x, th):
         series[r, o[16] + i] = x[X_CUR0, i]
 
 
-@law(inline=True)
-def advance(t, ints, sim, plant, kinds, dist, memo, env, x):
+@law(inline="llvm")
+def advance(t, ints, sim, plant, kinds, dist, memo, env, x, six, ocean):
     """RK4 stages 2-4 of the step from ``t`` (stage 1 is :func:`first_stage`), the new state.
 
     Stages start from ``eta + a k_prev`` with ``a = dt/2, dt/2, dt`` at ``t + a``. Returns the
@@ -421,7 +437,7 @@ def advance(t, ints, sim, plant, kinds, dist, memo, env, x):
             x[X_SE, i] = x[X_ETA, i] + a * x[X_KE + stage - 1, i]
             x[X_SN, i] = x[X_NU, i] + a * x[X_KN + stage - 1, i]
         stage_derivative(
-            ints, sim, plant, kinds, dist, memo, env, x, t + a, X_SE, X_TD_STAGE, stage
+            ints, sim, plant, kinds, dist, memo, env, x, t + a, X_SE, X_TD_STAGE, stage, six, ocean
         )
     for i in range(n):
         ke = x[X_KE, i] + 2.0 * x[X_KE + 1, i] + 2.0 * x[X_KE + 2, i] + x[X_KE + 3, i]
@@ -432,7 +448,7 @@ def advance(t, ints, sim, plant, kinds, dist, memo, env, x):
     return divergence_reason(n, sim, x[X_ETA], x[X_NU], x[X_INFO])
 
 
-@law(inline=True)
+@law(inline="llvm")
 def divergence_reason(n, sim, eta, nu, info):
     """Why the state left the envelope (``layout`` reasons), or ``OK``; the value in info[0].
 

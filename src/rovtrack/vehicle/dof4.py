@@ -43,7 +43,7 @@ def pack_plant(model) -> np.ndarray:
     return np.concatenate([pack(model), model.added_mass])
 
 
-@law(inline=True)
+@law(inline="llvm")
 def nonlinear_terms(p, nu, out):
     """``N(nu) = C(nu) nu + D(nu) nu + g`` into ``out`` (docs/spec.md §2; Table 1).
 
@@ -62,14 +62,14 @@ def nonlinear_terms(p, nu, out):
     out[3] = (c3 + -(p[LINEAR + 3] + p[QUADRATIC + 3] * abs(nu[3])) * nu[3]) + p[RESTORING + 3]
 
 
-@law(inline=True)
+@law(inline="ir")
 def attitude(eta, att):
     """The trigonometry of ``J(psi)`` at this pose, shared by a stage's laws: cos, sin psi."""
     att[ATT_C] = math.cos(eta[3])
     att[ATT_S] = math.sin(eta[3])
 
 
-@law(inline=True)
+@law(inline="ir")
 def pose_rate(att, nu, eta_dot, s):
     """``eta_dot = J(psi) nu`` into row ``s`` of ``eta_dot`` (``att``: cos, sin psi)."""
     c, sn = att[ATT_C], att[ATT_S]
@@ -79,7 +79,7 @@ def pose_rate(att, nu, eta_dot, s):
     eta_dot[s, 3] = nu[3]
 
 
-@law(inline=True)
+@law(inline="ir")
 def derivative(p, eta, nu, att, thrust, tau_d, scratch, eta_dot, nu_dot, s):
     """(2): ``eta_dot = J(psi) nu``, ``nu_dot = M^-1 (tau_T + tau_d - N(nu))``.
 
@@ -92,7 +92,7 @@ def derivative(p, eta, nu, att, thrust, tau_d, scratch, eta_dot, nu_dot, s):
         nu_dot[s, i] = ((thrust[i] + tau_d[i]) - scratch[i]) / p[MASS + i]
 
 
-@law(inline=True)
+@law(inline="llvm")
 def derivative_in_current(
     p, eta, nu, nu_c, nu_c_dot, att, thrust, tau_d, scratch, eta_dot, nu_dot, s
 ):
@@ -121,7 +121,7 @@ def derivative_in_current(
         nu_dot[s, i] = force / p[MASS + i]
 
 
-@law(inline=True)
+@law(inline="ir")
 def kinetic_energy(p, nu):
     """``0.5 nu^T M nu`` (J)."""
     e = 0.0

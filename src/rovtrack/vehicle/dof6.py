@@ -57,7 +57,7 @@ def pack(model) -> np.ndarray:
     )
 
 
-@law(inline=True)
+@law(inline="llvm")
 def coriolis_times_nu(p, o, nu, out):
     """``out += C(nu) nu`` for the 6x6 mass matrix at ``p[o:o+36]`` (Fossen 2021 (3.46)).
 
@@ -87,7 +87,7 @@ def coriolis_times_nu(p, o, nu, out):
     out[5] += (u * a1 - v * a0) + (pr * b1 - q * b0)
 
 
-@law(inline=True)
+@law(inline="llvm")
 def restoring(p, att, out):
     """``out += g(eta)``, the restoring forces of a submerged body (Fossen 2021 (4.6))."""
     W, B = p[WEIGHT], p[BUOYANCY]
@@ -104,7 +104,7 @@ def restoring(p, att, out):
     out[5] += -(xg * W - xb * B) * ct * sf - (yg * W - yb * B) * st
 
 
-@law(inline=True)
+@law(inline="ir")
 def nonlinear_terms(p, att, nu, out):
     """``C_RB(nu) nu + C_A(nu) nu + D(nu) nu + g(eta)`` into ``out`` (6,)."""
     for i in range(6):
@@ -114,7 +114,7 @@ def nonlinear_terms(p, att, nu, out):
     restoring(p, att, out)
 
 
-@law(inline=True)
+@law(inline="llvm")
 def attitude(eta, att):
     """``R_zyx`` and the roll/pitch trigonometry at this pose, shared by a stage's laws."""
     cf, sf = math.cos(eta[3]), math.sin(eta[3])
@@ -126,7 +126,7 @@ def attitude(eta, att):
     att[ATT_STHETA] = st
 
 
-@law(inline=True)
+@law(inline="ir")
 def pose_rate(att, nu, eta_dot, s):
     """``eta_dot = J(eta) nu = [R_zyx v; T_zyx omega]`` into row ``s`` of ``eta_dot``."""
     for i in range(3):
@@ -135,7 +135,7 @@ def pose_rate(att, nu, eta_dot, s):
     euler_rates(att[ATT_CPHI], att[ATT_SPHI], att[ATT_CTHETA], att[ATT_STHETA], nu, eta_dot, s)
 
 
-@law(inline=True)
+@law(inline="llvm")
 def derivative(p, eta, nu, att, thrust, tau_d, scratch, eta_dot, nu_dot, s):
     """``eta_dot = J(eta) nu``, ``nu_dot = M^-1 (tau_T + tau_d - C nu - D nu - g)``.
 
@@ -153,7 +153,7 @@ def derivative(p, eta, nu, att, thrust, tau_d, scratch, eta_dot, nu_dot, s):
         nu_dot[s, i] = a
 
 
-@law(inline=True)
+@law(inline="llvm")
 def derivative_in_current(
     p, eta, nu, nu_c, nu_c_dot, att, thrust, tau_d, scratch, eta_dot, nu_dot, s
 ):
@@ -183,7 +183,7 @@ def derivative_in_current(
         nu_dot[s, i] = a
 
 
-@law(inline=True)
+@law(inline="ir")
 def kinetic_energy(p, nu):
     """``0.5 nu^T (M_RB + M_A) nu`` (J)."""
     e = 0.0
