@@ -14,7 +14,15 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from .console import EXIT_BAD_INPUT, check_choice, err, errors, out, show_warnings_as_notes
+from .console import (
+    EXIT_BAD_INPUT,
+    check_choice,
+    err,
+    errors,
+    out,
+    report_compilation,
+    show_warnings_as_notes,
+)
 from .paper import DIFFERENCES, PAPER_RMSE, PAPER_SCENARIOS
 
 app = typer.Typer(
@@ -109,7 +117,7 @@ def run(
     check_choice(controller, list(CONTROLLERS), "--controller")
     check_choice(engine, _engines(), "--engine")
     check_choice(timeseries_format, ["parquet", "csv"], "--format")
-    with errors():
+    with errors("interrupted (Ctrl-C); nothing was written"):
         sc = load_scenario(scenario)
         target = out_dir or default_run_dir(sc, controller)
         with prepare_run(sc, target) as stage:  # memory and --out checked before simulating
@@ -364,6 +372,10 @@ from .report.commands import register as _register_report  # noqa: E402
 
 _register_report(app)
 
+from .sim.commands import register as _register_compile  # noqa: E402
+
+_register_compile(app)
+
 from .tuning.commands import register as _register_tuning  # noqa: E402
 from .tuning.commands import register_benchmark as _register_benchmark  # noqa: E402
 
@@ -382,6 +394,7 @@ def main() -> None:
     from .errors import one_line
 
     show_warnings_as_notes()
+    report_compilation()
     try:
         app()
     except OSError as exc:

@@ -7,6 +7,7 @@ diverged; 1 any other error. Lines never wrap, at any terminal width.
 
 from __future__ import annotations
 
+import atexit
 import warnings
 from contextlib import contextmanager
 
@@ -20,13 +21,18 @@ err = Console(stderr=True, soft_wrap=True)
 
 EXIT_BAD_INPUT = 2
 EXIT_DIVERGED = 3
+EXIT_INTERRUPTED = 130
 
 
 @contextmanager
-def errors():
-    """Turn rovtrack's typed errors into one-line messages and exit statuses."""
+def errors(interrupted: str = "interrupted"):
+    """Turn rovtrack's typed errors into one-line messages and exit statuses; Ctrl-C into
+    ``rovtrack: note: <interrupted>`` and exit status 130 (say there what was kept)."""
     try:
         yield
+    except KeyboardInterrupt:
+        note(interrupted)
+        raise typer.Exit(EXIT_INTERRUPTED) from None
     except ScenarioError as exc:
         err.print(f"rovtrack: error: {exc}", markup=False, highlight=False, soft_wrap=True)
         raise typer.Exit(EXIT_BAD_INPUT) from None
@@ -59,6 +65,55 @@ def fail(message: str, status: int = EXIT_BAD_INPUT):
 def note(message: str) -> None:
     """One ``rovtrack: note:`` line on stderr."""
     err.print(f"rovtrack: note: {message}", markup=False, highlight=False, soft_wrap=True)
+
+
+COMPILING = "compiling the engine (first run only) …"
+
+
+def report_compilation() -> None:
+    """Say on stderr, at once, when the engine starts compiling, and how long it took.
+
+    In a terminal the line counts the elapsed seconds while LLVM works (a rich progress line;
+    where another progress display is already live, a plain note line above it instead);
+    elsewhere it is one note line when compilation starts and one when it ends.
+    """
+    from rich.errors import LiveError
+    from rich.progress import Progress, TextColumn, TimeElapsedColumn
+
+    from .sim.compiling import set_reporter
+
+    live: dict[str, Progress] = {}
+
+    def started() -> None:
+        if err.is_terminal:
+            progress = Progress(
+                TextColumn(f"rovtrack: note: {COMPILING}"),
+                TimeElapsedColumn(),
+                console=err,
+                transient=True,
+            )
+            try:
+                progress.start()
+                progress.add_task("compile", total=None)
+                live["progress"] = progress
+                return
+            except LiveError:
+                pass
+        note(COMPILING)
+
+    def finished(seconds: float) -> None:
+        progress = live.pop("progress", None)
+        if progress is not None:
+            progress.stop()
+        note(f"compiled the engine in {seconds:.0f} s (cached on disk for later runs)")
+
+    def stop_at_exit() -> None:  # a live line left running would keep the cursor hidden
+        progress = live.pop("progress", None)
+        if progress is not None:
+            progress.stop()
+
+    atexit.register(stop_at_exit)
+    set_reporter(started, finished)
 
 
 def show_warnings_as_notes() -> None:

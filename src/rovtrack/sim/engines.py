@@ -21,6 +21,7 @@ import numpy as np
 from ..disturbance import MEMO_SIZE
 from ..errors import RovtrackError, SimulationDiverged
 from ..metrics import compute_metrics, finish, non_finite_metric
+from .compiling import interruptible
 from .layout import I_DOF, I_STEPS, I_THRUSTERS, OK, markers, series_width, workspace
 from .loop import ClosedLoop, result_from_series, simulate
 from .pack import UnsupportedByCompiledEngine, pack
@@ -57,20 +58,33 @@ def _execute(packed, log_every: int, n_log: int, workers: int | None):
     reason = np.zeros(runs, dtype=np.int64)
     step = np.zeros(runs, dtype=np.int64)
     final = np.zeros((runs, 13))
-    args = (packed, ws, log_every, series, reason, step, final, markers(packed))
+    launch = markers(packed)
     threads = _threads(workers)
     if runs > 1 and threads > 1:
         import numba
 
-        with _POOL_LOCK:
-            numba.set_num_threads(threads)
+        args = (packed, ws, log_every, series, reason, step, final, launch)
+
+        def parallel() -> None:
+            numba.set_num_threads(threads)  # per calling thread in numba
             kernel.run_batch(*args)
+
+        with _POOL_LOCK:
+            _compiling(kernel.run_batch, args, parallel)
     else:
         for r in range(runs):
-            reason[r], step[r] = kernel.run_one(
-                packed, r, ws, log_every, series[r], final[r], args[-1]
-            )
+            args = (packed, r, ws, log_every, series[r], final[r], launch)
+            reason[r], step[r] = _compiling(kernel.run_one, args, lambda a=args: kernel.run_one(*a))
     return series, ws.acc, reason, step, final
+
+
+def _compiling(dispatcher, args: tuple, call: Callable):
+    """``call()``, which calls ``dispatcher(*args)``; when that would compile (no machine code
+    for these argument types in this process yet), in a worker thread so that Ctrl-C is not
+    held up by LLVM (:func:`.compiling.interruptible`)."""
+    if tuple(dispatcher.typeof_pyval(a) for a in args) in dispatcher.overloads:
+        return call()
+    return interruptible(call)
 
 
 def _threads(workers: int | None) -> int:
@@ -105,8 +119,14 @@ def simulate_compiled(loop: ClosedLoop) -> SimResult:
 
 
 #: engine name -> function running a closed loop to a full result.
+def simulate_python(loop: ClosedLoop) -> SimResult:
+    """:func:`~.loop.simulate` in a worker thread, so that Ctrl-C is not held up while its
+    stages compile (:func:`.compiling.interruptible`)."""
+    return interruptible(simulate, loop)
+
+
 ENGINES: dict[str, Callable[[ClosedLoop], SimResult]] = {
-    "python": simulate,
+    "python": simulate_python,
     "compiled": simulate_compiled,
 }
 #: The engine used when none is asked for.
@@ -134,7 +154,7 @@ def run_loop(loop: ClosedLoop, engine: str | None = None) -> SimResult:
         if engine is not None:
             raise
         _fallback(exc)
-        name, result = "python", simulate(loop)
+        name, result = "python", simulate_python(loop)
     result.meta["engine"] = name
     return result
 
@@ -152,7 +172,7 @@ def _python_batch(loops: Sequence[ClosedLoop], workers: int | None = None) -> li
     results = []
     for loop in loops:
         try:
-            metrics = compute_metrics(simulate(loop))
+            metrics = compute_metrics(simulate_python(loop))
             metrics["diverged"] = False
         except SimulationDiverged as exc:
             metrics = diverged_metrics(exc)
