@@ -32,6 +32,9 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    # click's plain help: wraps at any width without cutting text (rich's boxed tables cut
+    # long option help with an ellipsis at 80 columns), and prints [controller] as written
+    rich_markup_mode=None,
 )
 
 
@@ -62,7 +65,8 @@ def _engines() -> list[str]:
 ScenarioArg = Annotated[
     str,
     typer.Argument(
-        help="Scenario TOML file, or the name of a built-in one (scenario-a, scenario-b).",
+        help="Scenario TOML file, or the name of a built-in one (scenario-a, scenario-b, ...; "
+        "rovtrack scenarios lists them).",
         show_default=False,
     ),
 ]
@@ -70,8 +74,8 @@ EngineOpt = Annotated[
     str | None,
     typer.Option(
         "--engine",
-        help="Simulation engine: 'python' is the plain-Python reference loop. "
-        "Default: the fastest available.",
+        help="compiled (default): numba's compiled loop; python: the same compiled laws driven "
+        "from a Python loop, which also runs a Python-object controller (~17x slower).",
     ),
 ]
 FormatOpt = Annotated[
@@ -90,8 +94,9 @@ def run(
         str | None,
         typer.Option(
             "--controller",
-            help="Controller kind (dsmc, stdsmc, ndo-stdsmc); default: the file's [controller]. "
-            "The file's gains apply only when it names the same kind.",
+            help="Controller kind: dsmc, stdsmc, ndo-stdsmc, pid, ndo-pid, fl-pid or open-loop; "
+            "default: the kind of the file's [controller] table. The file's gains apply only "
+            "when it names the same kind.",
         ),
     ] = None,
     engine: EngineOpt = None,
@@ -109,7 +114,11 @@ def run(
         ),
     ] = None,
 ) -> None:
-    """Simulate one scenario; write metrics.json and the time series (one row per step)."""
+    """Simulate one scenario; write its metrics and time series.
+
+    Writes DIR/metrics.json, DIR/timeseries.parquet (or .csv; one row per step), DIR/run.json
+    and DIR/scenario.toml.
+    """
     from .control.registry import CONTROLLERS
     from .runs import default_run_dir, prepare_run, run_scenario, save_run
     from .scenario import load_scenario
@@ -206,11 +215,12 @@ def reproduce(
         ),
     ] = 2026,
 ) -> None:
-    """Run the paper's comparison (scenarios A and B x DSMC, STDSMC, NDO-STDSMC).
+    """Reproduce the paper's comparison (its Tables 3-4, Figures 4-11).
 
-    Prints Tables 3 and 4 beside ours and writes DIR/metrics.json as
-    {"A": {"dsmc": M, "stdsmc": M, "ndo-stdsmc": M}, "B": {...}} plus every run's files,
-    then the paper's figures in DIR/figures/ and the self-contained DIR/report.html.
+    Runs scenarios A and B with DSMC, STDSMC and NDO-STDSMC. Prints Tables 3 and 4 beside ours
+    and writes DIR/metrics.json as {"A": {"dsmc": M, "stdsmc": M, "ndo-stdsmc": M}, "B": {...}}
+    plus every run's files, then the paper's figures in DIR/figures/ and the self-contained
+    DIR/report.html.
     """
     from .realism import EFFECTS, REALISTIC_SCENARIOS, realism_study
     from .report.build import REALISTIC_DIR, SIX_DOF_DIR, SIX_DOF_VEHICLE
@@ -340,7 +350,10 @@ def vehicle(
     ],
     as_json: Annotated[bool, typer.Option("--json", help="Print the numbers as JSON.")] = False,
 ) -> None:
-    """Show a vehicle: M, B_T, thrust limits, W - B, metacentric heights, roll/pitch periods."""
+    """Show a vehicle's model, thrusters and hydrostatics.
+
+    M, B_T, thrust limits, W - B, metacentric heights, roll and pitch periods.
+    """
     import json
 
     from .vehicle.loader import load_vehicle

@@ -194,10 +194,11 @@ def mc(
     resume: ResumeOpt = False,
     engine: EngineOpt = None,
 ) -> None:
-    """Monte Carlo campaign: every controller on RUNS plants drawn from the uncertainty table.
+    """Monte Carlo campaign: every controller on RUNS plants.
 
-    Writes DIR/results.parquet (one row per run and controller), DIR/summary.md with its PNG
-    figures, DIR/campaign.json and DIR/chunks/. See docs/montecarlo.md.
+    The plants are drawn from the scenario's [uncertainty] table. Writes DIR/results.parquet
+    (one row per run and controller), DIR/summary.md with its PNG figures, DIR/campaign.json and
+    DIR/chunks/. See docs/montecarlo.md.
     """
     from ..control.registry import CONTROLLERS
     from ..scenario import load_scenario
@@ -300,9 +301,10 @@ def sweep(
     resume: ResumeOpt = False,
     engine: EngineOpt = None,
 ) -> None:
-    """Gain sweep: the cartesian grid of gains in SWEEP_FILE, on the Monte Carlo machinery.
+    """Gain sweep: a grid of gains on Monte Carlo plants.
 
-    Writes the same files as `mc`; summary.md ranks the grid points (best gains first).
+    The cartesian grid of gains in SWEEP_FILE, on the Monte Carlo machinery. Writes the same
+    files as `mc`; summary.md ranks the grid points (best gains first).
     """
     from .sweep import load_sweep, ranking, write_sweep_summary
 

@@ -22,11 +22,12 @@ def register(app: typer.Typer) -> None:
             ),
         ] = False,
     ) -> None:
-        """Compile the engine for the paper's 4- and 6-DoF plants (--all: for everything).
+        """Compile the engine now, instead of at the first run.
 
-        The compiled code is cached on disk next to the package; later runs load it in about
-        a second. Any command compiles what it needs on its first run anyway: this only moves
-        the wait (make run does it during set-up). Nothing that is cached is compiled again.
+        For the paper's 4- and 6-DoF plants (--all: for everything). The compiled code is cached
+        on disk next to the package; later runs load it in about a second. Any command compiles
+        what it needs on its first run anyway: this only moves the wait (make run does it during
+        set-up). Nothing that is cached is compiled again.
         """
         from ..console import errors, note
         from .warmup import EVERYTHING, PAPER, compile_engine

@@ -39,8 +39,9 @@ class EngineFallbackWarning(UserWarning):
 def _fallback(exc: UnsupportedByCompiledEngine) -> None:
     kind = getattr(exc.obj, "kind", type(exc.obj).__qualname__)
     warnings.warn(
-        f"controller {kind!r} is a Python object: running on the Python engine, "
-        "~100x slower than the compiled one (name an engine to silence this)",
+        f"controller {kind!r} is a Python object: running on the Python engine, which calls "
+        "it once per step from Python (tens of times slower than the compiled engine; name an "
+        "engine to silence this)",
         EngineFallbackWarning,
         stacklevel=3,
     )

@@ -108,14 +108,14 @@ def register(app: typer.Typer) -> None:
         scheduler: SchedulerOpt = None,
         batch: BatchOpt = 1,
     ) -> None:
-        """Tune a controller's gains on Monte Carlo plants (Optuna; the study in DIR/study.db).
+        """Tune a controller's gains on Monte Carlo plants (Optuna).
 
-        Each trial runs the controller with gains drawn in log space within its declared bounds
-        on the --plants training plants (the runs 0..P-1 of `rovtrack mc --seed S`), scoring the
-        median of the mean of the four RMSEs (a diverged plant scores worst). Writes
-        DIR/best.toml, trials.csv, convergence.png, importances.json and heldout.json, and
-        DIR/summary.md: the tuned against the starting gains on held-out plants. See
-        docs/tuning.md.
+        The study lives in DIR/study.db. Each trial runs the controller with gains drawn in log
+        space within its declared bounds on the --plants training plants (the runs 0..P-1 of
+        `rovtrack mc --seed S`), scoring the median of the mean of the four RMSEs (a diverged
+        plant scores worst). Writes DIR/best.toml, trials.csv, convergence.png, importances.json
+        and heldout.json, and DIR/summary.md: the tuned against the starting gains on held-out
+        plants. See docs/tuning.md.
         """
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
@@ -215,12 +215,12 @@ def register_benchmark(app: typer.Typer) -> None:
         scheduler: SchedulerOpt = None,
         batch: BatchOpt = 1,
     ) -> None:
-        """Tune every controller with the same budget on the same plants; compare them held out.
+        """Tune every controller on one budget, then compare them on held-out plants.
 
-        Writes DIR/<kind>/ (each study), DIR/benchmark.md (median RMSE per axis with bootstrap
-        95 % intervals, tuned and starting gains, paired win fractions, the ablation),
-        benchmark.json, benchmark.png, heldout.csv (every held-out run), ablation.png and
-        DIR/report.html. See docs/tuning.md.
+        The same trials and training plants for each. Writes DIR/<kind>/ (each study),
+        DIR/benchmark.md (median RMSE per axis with bootstrap 95 % intervals, tuned and starting
+        gains, paired win fractions, the ablation), benchmark.json, benchmark.png, heldout.csv
+        (every held-out run), ablation.png and DIR/report.html. See docs/tuning.md.
         """
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 

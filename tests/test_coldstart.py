@@ -1,0 +1,155 @@
+"""Start-up: a launch compiles only the laws its runs use, says when it compiles, and Ctrl-C
+during a cold compile exits 130 at once and leaves the cache usable (docs/engine.md)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from rovtrack.metrics import compute_metrics
+from rovtrack.scenario import load_scenario
+from rovtrack.sim import engines
+from rovtrack.sim.compiling import interruptible
+from rovtrack.sim.layout import Markers, markers
+from rovtrack.sim.pack import pack
+
+
+def _fresh_process(code: str, cache, timeout: float = 600) -> subprocess.CompletedProcess:
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), MPLBACKEND="Agg")
+    return subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(code)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=True,
+    )
+
+
+def test_markers_name_exactly_what_a_batch_uses():
+    paper = load_scenario("scenario-b").build("ndo-stdsmc")
+    assert markers(pack([paper])) == Markers(None, None, None, None)
+    six = load_scenario("bluerov2-helix").build("dsmc")
+    real = load_scenario("scenario-b-real").build("ndo-stdsmc")
+    pid = load_scenario("scenario-b").build("pid")
+    assert markers(pack([paper, six])) == Markers(True, None, None, None)
+    assert markers(pack([real])).ocean is True
+    assert markers(pack([pid])) == Markers(None, None, True, None)
+    assert markers(pack([paper, six, real, pid])) == Markers(True, True, True, None)
+
+
+def test_a_mixed_batch_computes_what_each_run_computes_alone():
+    """A launch whose markers allow more than a run needs (True) gives that run bit for bit
+    what its own minimal launch (None markers) gives."""
+    names = [
+        ("scenario-b", "ndo-stdsmc"),
+        ("bluerov2-helix", "stdsmc"),
+        ("scenario-b-real", "dsmc"),
+        ("scenario-a", "ndo-pid"),
+    ]
+    loops = [
+        dataclasses.replace(load_scenario(name).build(kind), steps=400) for name, kind in names
+    ]
+    together = engines.run_batch(loops, engine="compiled", workers=1)
+    for loop, batched in zip(loops, together, strict=True):
+        alone = engines.run_batch([loop], engine="compiled", workers=1)[0]
+        assert json.dumps(alone, sort_keys=True) == json.dumps(batched, sort_keys=True)
+
+
+def test_a_paper_mode_run_compiles_no_6dof_ocean_or_baseline_law(tmp_path):
+    out = _fresh_process(
+        """
+        from rovtrack.scenario import load_scenario
+        from rovtrack.sim.engines import run_loop
+        from rovtrack.vehicle import dof6
+        from rovtrack import currents, sensors, faults, thrusters
+        from rovtrack.control import pid
+        run_loop(load_scenario("scenario-b").build("ndo-stdsmc"))
+        laws = [dof6.derivative, dof6.derivative_in_current, currents.body_current,
+                sensors.measure, faults.deliver, thrusters.respond, thrusters.redistribute,
+                pid.command, pid.update]
+        print(sum(len(law.signatures) for law in laws))
+        """,
+        tmp_path / "cache",
+    )
+    assert out.stdout.split() == ["0"]
+
+
+def test_interruptible_returns_the_value_and_raises_the_error():
+    assert interruptible(lambda a, b: a + b, 2, 3) == 5
+
+    def fail():
+        raise ValueError("boom")
+
+    with pytest.raises(ValueError, match="boom"):
+        interruptible(fail)
+    # off the main thread it runs in place
+    seen = {}
+    worker = threading.Thread(target=lambda: seen.update(t=interruptible(threading.get_ident)))
+    worker.start()
+    worker.join()
+    assert seen["t"] == worker.ident
+
+
+def _rovtrack(*args: str) -> list[str]:
+    return [sys.executable, "-c", "from rovtrack.cli import main; main()", *args]
+
+
+def test_ctrl_c_during_a_cold_compile_exits_130_at_once_and_keeps_the_cache(tmp_path):
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), MPLBACKEND="Agg")
+    proc = subprocess.Popen(
+        _rovtrack("run", "scenario-b", "--out", str(tmp_path / "a")),
+        env=env,
+        stderr=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
+        text=True,
+    )
+    first = proc.stderr.readline()
+    assert "compiling the engine (first run only)" in first
+    time.sleep(2.0)  # well inside the compile (it takes >10 s of CPU)
+    sent = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    rest = proc.stderr.read()
+    status = proc.wait(timeout=30)
+    waited = time.monotonic() - sent
+    assert status == 130, rest
+    assert waited < 3.0, waited  # a loaded machine: the target is 1 s
+    assert "interrupted" in rest
+    assert not (tmp_path / "a").exists()
+    # the cache is usable: the run completes and equals a run in a process of its own
+    subprocess.run(
+        _rovtrack("run", "scenario-b", "--out", str(tmp_path / "b")), env=env, check=True
+    )
+    again = json.loads((tmp_path / "b" / "metrics.json").read_text())
+    here = compute_metrics(engines.run_loop(load_scenario("scenario-b").build("ndo-stdsmc")))
+    assert np.array_equal(
+        [again["rmse"][a] for a in ("x", "y", "z", "psi")],
+        [here["rmse"][a] for a in ("x", "y", "z", "psi")],
+    )
+
+
+def test_run_help_lists_every_controller_kind():
+    from rovtrack.control.registry import CONTROLLERS
+
+    text = subprocess.run(
+        _rovtrack("run", "--help"),
+        capture_output=True,
+        text=True,
+        check=True,
+        env=dict(os.environ, COLUMNS="80"),
+    ).stdout
+    flat = " ".join(text.split())
+    for kind in CONTROLLERS:
+        assert kind in flat, kind
+    assert max(len(line) for line in text.splitlines()) <= 80
+    assert "…" not in text
