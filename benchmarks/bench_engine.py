@@ -7,11 +7,11 @@ each measured in its own fresh process with a warm numba cache:
 - µs per step of the compiled engine, one run with every series logged and one metrics-only;
 - run-steps per second of a metrics-only batch (plants with ``delta_i ~ U(-0.2, 0.2)``) on 1
   and 2 workers;
-- the same for the 6-DoF ``rexrov-lawnmower`` (NDO-STDSMC; this tree only) and its ratio to
-  the 4-DoF paper mode;
+- the same for the 6-DoF ``rexrov-lawnmower`` (NDO-STDSMC) and its ratio to the 4-DoF paper
+  mode;
 - the same for scenario B with every ocean effect on (``scenario-b-real``: thruster lag, USBL /
   DVL sensors with the dead-reckoning filter; plus a Gauss-Markov current and an aware
-  thruster fault; this tree only) and its ratio to paper mode;
+  thruster fault) and its ratio to paper mode (both also for a baseline that has them);
 - the wall time of a whole ``rovtrack run scenario-b`` in a new process (warm cache);
 - and, with a baseline, every ratio this tree / baseline measured in the same run.
 
@@ -161,7 +161,9 @@ def main() -> None:
     here["cli_s"] = cli_seconds(REPO)
     base = None
     if args.baseline is not None:
-        base = measure(args.baseline.resolve(), args.runs, six=False)
+        baseline = args.baseline.resolve()
+        # a baseline with 6-DoF plants and the ocean (rovtrack 0.2 and later) runs them too
+        base = measure(baseline, args.runs, six=(baseline / "src/rovtrack/currents.py").exists())
         base["cli_s"] = cli_seconds(args.baseline.resolve())
     rows = [
         ("Python engine, scenario B, NDO-STDSMC", "python_us", "µs/step"),
@@ -179,15 +181,18 @@ def main() -> None:
         print(f"4-DoF {label:42} {ours:12.3f} {theirs_text} {ratio}  {unit}")
     ratio = here["4dof"]["python_us"] / here["4dof"]["single_us"]
     print(f"{'4-DoF Python / compiled (logged), this tree':48} {ratio:12.1f}")
-    for label, key, unit in rows[1:]:
-        six = here["6dof"][key]
-        name = f"6-DoF rexrov {label.removeprefix('compiled, ')}"
-        print(f"{name:48} {six:12.3f} {'':>12} {six / here['4dof'][key]:7.2f}  {unit} (vs 4-DoF)")
-    for label, key, unit in rows[1:]:
-        value = here["ocean"][key]
-        name = f"every ocean effect {label.removeprefix('compiled, ')}"
-        cost = value / here["4dof"][key]
-        print(f"{name:48} {value:12.3f} {'':>12} {cost:7.2f}  {unit} (vs paper mode)")
+    for group, title, versus in (
+        ("6dof", "6-DoF rexrov", "4-DoF"),
+        ("ocean", "every ocean effect", "paper mode"),
+    ):
+        for label, key, unit in rows[1:]:
+            value = here[group][key]
+            name = f"{title} {label.removeprefix('compiled, ')}"
+            theirs = base[group][key] if base and group in base else None
+            ratio = f"{value / theirs:7.2f}" if theirs else "      -"
+            theirs_text = f"{theirs:12.3f}" if theirs else f"{'-':>12}"
+            cost = value / here["4dof"][key]
+            print(f"{name:48} {value:12.3f} {theirs_text} {ratio}  {unit} ({cost:.2f} vs {versus})")
     cli = f"{base['cli_s']:12.2f}" if base else f"{'-':>12}"
     cli_ratio = f"{here['cli_s'] / base['cli_s']:7.2f}" if base else "      -"
     label = "rovtrack run scenario-b, new process (wall)"

@@ -35,6 +35,7 @@ from rovtrack.sim.engines import (
     run_batch,
     run_loop,
     simulate_compiled,
+    simulate_python,
 )
 from rovtrack.sim.pack import UnsupportedByCompiledEngine, UnsupportedComponent
 from rovtrack.vehicle import load_preset, nonlinear_terms, rotation_inverse
@@ -129,7 +130,7 @@ def _both(loop):
 # -- registration ------------------------------------------------------------------------------
 def test_engines_are_registered_and_compiled_is_default():
     assert set(ENGINES) == set(BATCH_ENGINES) == {"compiled", "python"}
-    assert ENGINES["python"] is simulate and ENGINES["compiled"] is simulate_compiled
+    assert ENGINES["python"] is simulate_python and ENGINES["compiled"] is simulate_compiled
     assert DEFAULT_ENGINE == "compiled"
     for name in batch_module.__all__:  # sim.batch is the batch face of sim.engines
         assert getattr(batch_module, name) is globals()[name]
