@@ -66,25 +66,6 @@ def test_a_mixed_batch_computes_what_each_run_computes_alone():
         assert json.dumps(alone, sort_keys=True) == json.dumps(batched, sort_keys=True)
 
 
-def test_a_paper_mode_run_compiles_no_6dof_ocean_or_baseline_law(tmp_path):
-    out = _fresh_process(
-        """
-        from rovtrack.scenario import load_scenario
-        from rovtrack.sim.engines import run_loop
-        from rovtrack.vehicle import dof6
-        from rovtrack import currents, sensors, faults, thrusters
-        from rovtrack.control import pid
-        run_loop(load_scenario("scenario-b").build("ndo-stdsmc"))
-        laws = [dof6.derivative, dof6.derivative_in_current, currents.body_current,
-                sensors.measure, faults.deliver, thrusters.respond, thrusters.redistribute,
-                pid.command, pid.update]
-        print(sum(len(law.signatures) for law in laws))
-        """,
-        tmp_path / "cache",
-    )
-    assert out.stdout.split() == ["0"]
-
-
 def test_interruptible_returns_the_value_and_raises_the_error():
     assert interruptible(lambda a, b: a + b, 2, 3) == 5
 
@@ -106,7 +87,11 @@ def _rovtrack(*args: str) -> list[str]:
 
 
 def test_ctrl_c_during_a_cold_compile_exits_130_at_once_and_keeps_the_cache(tmp_path):
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), MPLBACKEND="Agg")
+    """Ctrl-C in a cold compile: exit 130 within seconds, nothing written; then a paper-mode
+    run on that cache completes, equals this process's run, and has compiled no law of a
+    6-DoF plant, the ocean or the baselines (its launch's markers are all None)."""
+    cache = tmp_path / "cache"
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), MPLBACKEND="Agg")
     proc = subprocess.Popen(
         _rovtrack("run", "scenario-b", "--out", str(tmp_path / "a")),
         env=env,
@@ -126,11 +111,25 @@ def test_ctrl_c_during_a_cold_compile_exits_130_at_once_and_keeps_the_cache(tmp_
     assert waited < 3.0, waited  # a loaded machine: the target is 1 s
     assert "interrupted" in rest
     assert not (tmp_path / "a").exists()
-    # the cache is usable: the run completes and equals a run in a process of its own
-    subprocess.run(
-        _rovtrack("run", "scenario-b", "--out", str(tmp_path / "b")), env=env, check=True
+    out = _fresh_process(
+        """
+        import json
+        from rovtrack.metrics import compute_metrics
+        from rovtrack.scenario import load_scenario
+        from rovtrack.sim.engines import run_loop
+        from rovtrack.vehicle import dof6
+        from rovtrack import currents, sensors, faults, thrusters
+        from rovtrack.control import pid
+        rmse = compute_metrics(run_loop(load_scenario("scenario-b").build("ndo-stdsmc")))["rmse"]
+        laws = [dof6.derivative, dof6.derivative_in_current, currents.body_current,
+                sensors.measure, faults.deliver, thrusters.respond, thrusters.redistribute,
+                pid.command, pid.update]
+        print(json.dumps({"unused": sum(len(law.signatures) for law in laws), "rmse": rmse}))
+        """,
+        cache,
     )
-    again = json.loads((tmp_path / "b" / "metrics.json").read_text())
+    again = json.loads(out.stdout.splitlines()[-1])
+    assert again["unused"] == 0
     here = compute_metrics(engines.run_loop(load_scenario("scenario-b").build("ndo-stdsmc")))
     assert np.array_equal(
         [again["rmse"][a] for a in ("x", "y", "z", "psi")],
