@@ -1,5 +1,5 @@
 # Two commands from a fresh machine (needs only python3 >= 3.10):
-#   make run    -- set up .venv and reproduce the paper (results/paper/)
+#   make run    -- set up .venv, compile the engine (once) and reproduce the paper (results/paper/)
 #   make test   -- set up .venv, lint, and run the test suite
 PYTHON ?= python3
 VENV   := .venv
@@ -17,6 +17,7 @@ $(STAMP): pyproject.toml constraints.txt
 	touch $(STAMP)
 
 run: $(STAMP)
+	$(BIN)/rovtrack compile
 	$(BIN)/rovtrack reproduce --out results/paper
 
 test: $(STAMP)
