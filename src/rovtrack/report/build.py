@@ -23,7 +23,7 @@ from ..storage import RunDirectoryError, write_text
 from . import html as H
 from .claims import Claim, check_claims
 from .plans import PAPER_TABLES, run_figure_jobs, scenario_figure_jobs, slug
-from .realism import realistic_section
+from .realism import realistic_figure_jobs, realistic_section
 from .render import FigureFile, FigureJob, render
 from .runset import LoadedRun, load_run, make_traces
 from .tables import comparison_rows, extra_metric_rows, fmt_number
@@ -81,7 +81,8 @@ def load_reproduction(out_dir: Path) -> dict[str, dict[str, LoadedRun]]:
 
 
 def plan_reproduction(out_dir: Path) -> Plan:
-    """Read the reproduction's runs and list its figures."""
+    """Read the reproduction's runs and list its figures (with those of ``DIR/realistic``,
+    grouped as :data:`REALISTIC_DIR`, when ``reproduce --realistic`` ran)."""
     groups = load_reproduction(out_dir)
     jobs: list[FigureJob] = []
     job_groups: list[str] = []
@@ -91,6 +92,9 @@ def plan_reproduction(out_dir: Path) -> Plan:
         new = scenario_figure_jobs(label, traces, rmse)
         jobs += new
         job_groups += [label] * len(new)
+    new = realistic_figure_jobs(Path(out_dir) / REALISTIC_DIR)
+    jobs += new
+    job_groups += [REALISTIC_DIR] * len(new)
     return Plan(groups, jobs, job_groups)
 
 
@@ -225,7 +229,8 @@ def reproduction_html(
     groups : mapping
         ``label -> kind -> LoadedRun``.
     figures_by_label : mapping
-        ``label -> saved figures`` (embedded in order).
+        ``label -> saved figures`` (embedded in order); those of the realistic section under
+        :data:`REALISTIC_DIR`.
     claims : sequence of Claim
         The checked claims.
     base : Path
@@ -261,7 +266,10 @@ def reproduction_html(
     if six:
         nav.insert(-1, ("six-dof", "6-DoF plant"))
         body.append(six)
-    realistic = realistic_section(base / REALISTIC_DIR, base)
+    drawn = figures_by_label.get(REALISTIC_DIR)  # None: the section draws its own
+    realistic = realistic_section(
+        base / REALISTIC_DIR, base, None if drawn is None else {f.stem: f for f in drawn}
+    )
     if realistic:
         nav.insert(-1, ("realistic", "Realistic ocean"))
         body.append(realistic)

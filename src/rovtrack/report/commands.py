@@ -53,8 +53,23 @@ def _progress(console: Console) -> Progress:
     )
 
 
+def _drawing(jobs_total: int) -> str:
+    """What the figure step is doing, e.g. ``drawing 12 figures in 2 processes``."""
+    from .render import figure_workers
+
+    workers = figure_workers(jobs_total)
+    where = f" in {workers} processes" if workers > 1 else ""
+    return f"drawing {jobs_total} figure{'s' if jobs_total != 1 else ''}{where}"
+
+
 def _draw(console: Console, jobs_total: int, what: str, write):
-    """Run ``write(on_figure)`` under a progress bar of ``jobs_total`` figures."""
+    """Run ``write(on_figure)`` under a progress bar of ``jobs_total`` figures.
+
+    A console that is not a terminal (a log file) shows no live bar, only its last state: it
+    gets one line first, so a reader knows what the wait is.
+    """
+    if not console.is_terminal:
+        console.print(f"rovtrack: {what} …", markup=False, highlight=False, soft_wrap=True)
     with _progress(console) as progress:
         task = progress.add_task(what, total=jobs_total)
 
@@ -91,7 +106,7 @@ def reproduction_figures(out_dir: Path, err: Console, vector: str = "pdf") -> Pa
     return _draw(
         err,
         len(plan.jobs),
-        "drawing figures",
+        _drawing(len(plan.jobs)),
         lambda cb: write_reproduction_report(plan, out_dir, vector, cb),
     )
 
@@ -126,7 +141,7 @@ def register(app: typer.Typer) -> None:
             figs = _draw(
                 err,
                 len(plan.jobs),
-                "drawing figures",
+                _drawing(len(plan.jobs)),
                 lambda cb: write_run_figures(plan, target, vector, cb),
             )
         except RovtrackError as exc:
@@ -179,7 +194,7 @@ def register(app: typer.Typer) -> None:
             page = _draw(
                 err,
                 len(plan.jobs),
-                "drawing figures",
+                _drawing(len(plan.jobs)),
                 lambda cb: write_comparison(plan, target, vector, cb),
             )
         except RovtrackError as exc:

@@ -13,14 +13,15 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from matplotlib.ticker import MaxNLocator
 
-from ..metrics import total_variation
 from ..sim.result import AXES, SimResult
 from . import style
+from .decimate import plot_series
 
 #: Minimum spacing of marked trajectory transitions, s.
 _MERGE_S = 1.0
@@ -179,7 +180,9 @@ def errors_figure(
             _mark_transitions(ax, marks)
             ax.axhline(0.0, color="#000000", lw=0.6)
             for tr, lw in zip(traces, _widths(len(traces), 1.5, 0.9), strict=True):
-                ax.plot(tr.result.t, tr.result.error[:, i], color=tr.color, lw=lw, label=tr.label)
+                plot_series(
+                    ax, tr.result.t, tr.result.error[:, i], color=tr.color, lw=lw, label=tr.label
+                )
             ax.set_ylabel(style.ERROR_LABELS[axis])
         axes[-1].set_xlabel("time t [s]")
         _time_axis(axes[-1], traces)
@@ -221,8 +224,11 @@ def disturbance_figure(trace: Trace, title: str) -> Figure:
         axes = fig.subplots(4, 2, sharex=True, width_ratios=(1.6, 1.0))
         for i, axis in enumerate(AXES):
             left, right = axes[i]
-            left.plot(r.t, r.tau_L[:, i], color=style.TRUTH_COLOR, lw=3.2, label=r"true $\tau_L$")
-            left.plot(
+            plot_series(
+                left, r.t, r.tau_L[:, i], color=style.TRUTH_COLOR, lw=3.2, label=r"true $\tau_L$"
+            )
+            plot_series(
+                left,
                 r.t,
                 r.tau_hat_L[:, i],
                 color=trace.color,
@@ -232,7 +238,7 @@ def disturbance_figure(trace: Trace, title: str) -> Figure:
             )
             left.set_ylabel(style.FORCE_LABELS[axis])
             err = r.tau_hat_L[:, i] - r.tau_L[:, i]
-            right.plot(r.t, err, color=trace.color, lw=0.9)
+            plot_series(right, r.t, err, color=trace.color, lw=0.9)
             right.axhline(0.0, color="#000000", lw=0.6, zorder=0)
             rms = float(np.sqrt(np.mean(err**2)))
             unit = "N m" if axis == "psi" else "N"
@@ -269,6 +275,29 @@ def _true_spans(mask: np.ndarray) -> np.ndarray:
     padded = np.concatenate(([False], mask, [False])).astype(np.int8)
     edges = np.flatnonzero(np.diff(padded))
     return edges.reshape(-1, 2)
+
+
+def _shade_spans(ax, result: SimResult, mask: np.ndarray) -> None:
+    """Shade the stretches where ``mask`` holds (a thruster at a limit), full height, as one
+    collection (one patch per stretch would cost a draw call each)."""
+    spans = _true_spans(mask)
+    if not len(spans):
+        return
+    t = result.t
+    t0 = t[spans[:, 0]]
+    t1 = np.where(spans[:, 1] < result.steps, t[np.minimum(spans[:, 1], result.steps - 1)],
+                  t[-1] + result.dt)  # fmt: skip
+    verts = [((a, 0.0), (a, 1.0), (b, 1.0), (b, 0.0)) for a, b in zip(t0, t1, strict=True)]
+    shading = PolyCollection(
+        verts,
+        transform=ax.get_xaxis_transform(),
+        facecolors=style.SATURATION_COLOR,
+        edgecolors="none",
+        linewidths=0,
+        alpha=0.22,
+        zorder=0,
+    )
+    ax.add_collection(shading, autolim=False)
 
 
 def thrusters_figure(
@@ -317,11 +346,8 @@ def thrusters_figure(
                     continue
                 _highlight(ax, highlight)
                 _mark_transitions(ax, marks)
-                for s, e in _true_spans(r.saturated[:, j]):
-                    t0 = r.t[s]
-                    t1 = r.t[e] if e < r.steps else r.t[-1] + r.dt
-                    ax.axvspan(t0, t1, color=style.SATURATION_COLOR, alpha=0.22, lw=0, zorder=0)
-                ax.plot(r.t, r.u[:, j], color=tr.color, lw=0.8)
+                _shade_spans(ax, r, r.saturated[:, j])
+                plot_series(ax, r.t, r.u[:, j], color=tr.color, lw=0.8)
                 for lim in (lower[j], upper[j]):
                     if np.isfinite(lim):
                         ax.axhline(lim, color=style.LIMIT_COLOR, lw=0.8, ls="--")
@@ -397,6 +423,8 @@ def windowed_tv_rate(result: SimResult, window: float) -> tuple[np.ndarray, np.n
 
 def window_tv(result: SimResult, start: float, end: float) -> np.ndarray:
     """Total variation per thruster over the samples with ``start <= t <= end``, N."""
+    from ..metrics import total_variation
+
     mask = (result.t >= start) & (result.t <= end)
     if mask.sum() < 2:
         return np.zeros(result.u.shape[1])
@@ -430,6 +458,8 @@ def chattering_figure(
     -------
     matplotlib.figure.Figure
     """
+    from ..metrics import total_variation  # loads numba: only where the figure needs it
+
     with style.context():
         fig = Figure(figsize=(13.0, 4.8), layout="constrained")
         ax_bar, ax_time = fig.subplots(1, 2, width_ratios=(1.15, 1.0))
@@ -542,9 +572,9 @@ def navigation_figure(result: SimResult, title: str) -> Figure:
         path.set_aspect("equal", adjustable="datalim")
         path.legend(frameon=False)
         horizontal = np.hypot(*(result.eta_meas[:, :2] - result.eta[:, :2]).T)
-        err.plot(result.t, horizontal, color="0.3", lw=0.8, label="horizontal position")
-        err.plot(result.t, np.abs(result.eta_meas[:, 2] - result.eta[:, 2]), color="black",
-                 lw=0.8, label="depth")  # fmt: skip
+        plot_series(err, result.t, horizontal, color="0.3", lw=0.8, label="horizontal position")
+        plot_series(err, result.t, np.abs(result.eta_meas[:, 2] - result.eta[:, 2]),
+                    color="black", lw=0.8, label="depth")  # fmt: skip
         err.set_xlabel("t, s")
         err.set_ylabel("navigation error |seen − true|, m")
         err.legend(frameon=False)

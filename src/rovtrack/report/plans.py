@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Mapping, Sequence
+from functools import partial
 
 from ..paper import PAPER_RMSE
 from . import figures
@@ -57,16 +58,18 @@ def run_figure_jobs(traces: Sequence[Trace], name: str) -> list[FigureJob]:
             f"Paths — {name} (cf. paper Figs. 4 / 8)",
             "Desired path (black, dashed) and the vehicle's path: 3-D view with depth increasing "
             "downwards, and plan view seen from above (north up, east right).",
-            lambda: figures.trajectory_figure(traces, f"Paths — {name} (cf. paper Figs. 4 / 8)"),
+            partial(figures.trajectory_figure, traces, f"Paths — {name} (cf. paper Figs. 4 / 8)"),
+            weight=2.0,
         ),
         FigureJob(
             "errors",
             f"Tracking errors — {name} (cf. paper Figs. 5 / 9)",
             "Tracking errors e = η_d − η in x, y, z (m) and ψ (rad, wrapped); dotted lines mark "
             "where the reference changes abruptly.",
-            lambda: figures.errors_figure(
-                traces, f"Tracking errors — {name} (cf. paper Figs. 5 / 9)"
+            partial(
+                figures.errors_figure, traces, f"Tracking errors — {name} (cf. paper Figs. 5 / 9)"
             ),
+            weight=4.0,
         ),
     ]
     jobs += _per_run_jobs(
@@ -78,6 +81,7 @@ def run_figure_jobs(traces: Sequence[Trace], name: str) -> list[FigureJob]:
         "The lumped disturbance τ_L (external force plus model mismatch, spec §4.1) and "
         "the observer's estimate per axis; right: the estimation error.",
         figures.disturbance_figure,
+        weight=8.0,
     )
     jobs += [
         FigureJob(
@@ -85,9 +89,12 @@ def run_figure_jobs(traces: Sequence[Trace], name: str) -> list[FigureJob]:
             f"Thruster forces — {name} (cf. paper Figs. 7 / 10)",
             "Applied thrust of each of the eight thrusters; dashed red lines are the thrust "
             "limits, red shading marks stretches at a limit.",
-            lambda: figures.thrusters_figure(
-                traces, f"Thruster forces — {name} (cf. paper Figs. 7 / 10)"
+            partial(
+                figures.thrusters_figure,
+                traces,
+                f"Thruster forces — {name} (cf. paper Figs. 7 / 10)",
             ),
+            weight=_thruster_axes(traces),
         ),
         FigureJob(
             "chattering",
@@ -95,7 +102,8 @@ def run_figure_jobs(traces: Sequence[Trace], name: str) -> list[FigureJob]:
             "Total variation Σ|u[k+1] − u[k]| of each thruster's force over the run (left) and "
             "its rate in 5 s windows (right, log scale). It counts all variation of the thrust, "
             "smooth or not; chattering shows as the excess.",
-            lambda: figures.chattering_figure(traces, f"Chattering — {name}"),
+            partial(figures.chattering_figure, traces, f"Chattering — {name}"),
+            weight=2.0,
         ),
     ]
     jobs += _per_run_jobs(
@@ -104,20 +112,32 @@ def run_figure_jobs(traces: Sequence[Trace], name: str) -> list[FigureJob]:
         lambda tr: f"Navigation — {name}, {tr.label}",
         "The desired path, the true path and the position the controller was given by "
         "its navigation sensors (docs/ocean.md); right: the navigation error over time.",
-        lambda tr, title: figures.navigation_figure(tr.result, title),
+        _navigation,
+        weight=2.0,
     )
     return jobs
 
 
-def _per_run_jobs(selected, stem: str, title_of, caption: str, draw) -> list[FigureJob]:
+def _thruster_axes(traces: Sequence[Trace]) -> float:
+    """The thruster figure's cost: one axes per thruster and run."""
+    return float(max(tr.result.u.shape[1] for tr in traces) * len(traces))
+
+
+def _navigation(trace: Trace, title: str):
+    return figures.navigation_figure(trace.result, title)
+
+
+def _per_run_jobs(
+    selected, stem: str, title_of, caption: str, draw, weight: float = 1.0
+) -> list[FigureJob]:
     """One figure per selected run: ``stem`` alone for one run, ``stem-<label>`` for several;
-    ``draw(trace, title)`` builds it."""
+    ``draw(trace, title)`` (a module-level function, so workers can take the job) builds it."""
     jobs = []
     for tr in selected:
         suffix = "" if len(selected) == 1 else f"-{slug(tr.label)}"
         title = title_of(tr)
         jobs.append(
-            FigureJob(f"{stem}{suffix}", title, caption, lambda tr=tr, title=title: draw(tr, title))
+            FigureJob(f"{stem}{suffix}", title, caption, partial(draw, tr, title), weight=weight)
         )
     return jobs
 
@@ -156,17 +176,23 @@ def scenario_figure_jobs(
             f"fig{nums['paths']:02d}_paths_{lab}",
             f"{fig('paths')} — scenario {label}: desired and actual paths",
             _CAPTIONS[label]["paths"],
-            lambda: figures.trajectory_figure(
-                traces, f"{fig('paths')} — scenario {label}: desired and actual paths"
+            partial(
+                figures.trajectory_figure,
+                traces,
+                f"{fig('paths')} — scenario {label}: desired and actual paths",
             ),
+            weight=2.0,
         ),
         FigureJob(
             f"fig{nums['errors']:02d}_errors_{lab}",
             f"{fig('errors')} — scenario {label}: tracking errors",
             _CAPTIONS[label]["errors"],
-            lambda: figures.errors_figure(
-                traces, f"{fig('errors')} — scenario {label}: tracking errors"
+            partial(
+                figures.errors_figure,
+                traces,
+                f"{fig('errors')} — scenario {label}: tracking errors",
             ),
+            weight=4.0,
         ),
     ]
     observed = _observer_traces(traces)
@@ -177,11 +203,13 @@ def scenario_figure_jobs(
                 f"fig{nums['observer']:02d}_observer_{lab}",
                 f"{fig('observer')} — scenario {label}: lumped disturbance and NDO estimate",
                 _CAPTIONS[label]["observer"],
-                lambda: figures.disturbance_figure(
+                partial(
+                    figures.disturbance_figure,
                     tr,
                     f"{fig('observer')} — scenario {label}: lumped disturbance $\\tau_L$ and the "
                     f"NDO estimate ({tr.label})",
                 ),
+                weight=8.0,
             )
         )
     jobs += [
@@ -189,22 +217,26 @@ def scenario_figure_jobs(
             f"fig{nums['thrusters']:02d}_thrusters_{lab}",
             f"{fig('thrusters')} — scenario {label}: thruster forces",
             _CAPTIONS[label]["thrusters"],
-            lambda: figures.thrusters_figure(
+            partial(
+                figures.thrusters_figure,
                 traces,
                 f"{fig('thrusters')} — scenario {label}: thrust of the eight thrusters",
                 highlight=quiet,
                 highlight_label="70–90 s: paper says NDO-STDSMC hardly chatters here",
             ),
+            weight=_thruster_axes(traces),
         ),
         FigureJob(
             f"chattering_{lab}",
             f"Chattering — scenario {label} (not plotted in the paper)",
             _CAPTIONS[label]["chattering"],
-            lambda: figures.chattering_figure(
+            partial(
+                figures.chattering_figure,
                 traces,
                 f"Chattering — scenario {label}: thrust total variation (not in the paper)",
                 highlight=quiet,
             ),
+            weight=2.0,
         ),
     ]
     if label in PAPER_RMSE and ours_rmse:
@@ -214,7 +246,8 @@ def scenario_figure_jobs(
                 f"Table {table} as a chart — scenario {label}: RMSE, paper vs rovtrack",
                 "Hatched bars: the paper's RMSE; solid bars: ours. Equal heights are not expected "
                 "(different vehicle data and, for B, trajectory); compare the ordering.",
-                lambda: figures.rmse_comparison_figure(
+                partial(
+                    figures.rmse_comparison_figure,
                     ours_rmse,
                     PAPER_RMSE[label],
                     f"Table {table} — scenario {label}: RMSE, paper (hatched) vs rovtrack (solid)",

@@ -2,13 +2,15 @@
 
 Reads ``DIR/realistic/metrics.json`` (one run per scenario and controller, as the paper's) and
 ``DIR/realistic/realism.json`` (the paired Monte Carlo study of :mod:`rovtrack.realism`), draws
-one figure (median score per controller, paper mode beside realism) and says, in words, whether
-the paper's ordering survives.
+two figures (what the controller saw in scenario B; median score per controller, paper mode
+beside realism) and says, in words, whether the paper's ordering survives.
 """
 
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +19,7 @@ from matplotlib.figure import Figure
 from ..control.registry import PAPER_CONTROLLERS
 from . import html as H
 from . import style
-from .render import FigureFile, save_figure
+from .render import FigureFile, FigureJob, render
 from .tables import fmt_number
 
 AXES = ("x", "y", "z", "psi")
@@ -78,7 +80,8 @@ def _summary_at(entry: dict[str, Any], where: tuple[str, ...]) -> dict[str, Any]
     return entry
 
 
-def _figure(study: dict[str, Any], figures_dir: Path) -> FigureFile:
+def study_figure(study: dict[str, Any]) -> Figure:
+    """Median score per controller: paper mode, one effect at a time, and all effects."""
     labels = list(study["scenarios"])
     with style.context():
         fig = Figure(figsize=(11.0, 4.4), layout="constrained")
@@ -100,49 +103,80 @@ def _figure(study: dict[str, Any], figures_dir: Path) -> FigureFile:
             ax.set_ylabel("median of the mean RMSE (m, rad)")
         handles, names = axes[0].get_legend_handles_labels()
         fig.legend(handles, names, loc="outside lower center", ncols=len(bars), frameon=False)
-        paths = save_figure(fig, figures_dir / "realism")
-    return FigureFile(
-        "realism",
-        "Paper mode, one effect at a time, and the realistic ocean",
-        f"Median over {study['runs']} paired Monte Carlo plants of the mean of the four RMSEs, "
-        "per controller: paper mode, then the realistic twin's thruster lag, current and "
-        "navigation sensors one at a time, then all of them (hatched). Without the "
-        "navigation filter the super-twisting controllers are off this scale (see the table).",
-        paths,
-    )
+    return fig
 
 
-def _navigation_figure(directory: Path, figures_dir: Path) -> FigureFile | None:
-    """Scenario B's run of NDO-STDSMC in the realistic ocean: what the controller saw beside
-    the truth (:func:`.figures.navigation_figure`)."""
-    from ..storage import RunDirectoryError
+#: Title of the navigation figure of the section.
+_NAVIGATION_TITLE = "Scenario B in the realistic ocean: what NDO-STDSMC saw"
+
+
+def _navigation(result, title: str) -> Figure:
     from .figures import navigation_figure
+
+    return navigation_figure(result, title)
+
+
+def realistic_figure_jobs(directory: Path) -> list[FigureJob]:
+    """The section's figures, to draw with the report's others (:func:`.render.render`).
+
+    Scenario B's run of NDO-STDSMC in the realistic ocean, what the controller saw beside the
+    truth (``realism-navigation``, when ``directory/runs/B/ndo-stdsmc`` has sensors), and the
+    Monte Carlo study's scores (``realism``, when ``directory/realism.json`` exists).
+    """
+    from ..storage import RunDirectoryError
     from .runset import load_run
 
-    try:
-        run = load_run(directory / "runs" / "B" / "ndo-stdsmc").result
-    except RunDirectoryError:
-        return None
-    if run.eta_meas is None:
-        return None
-    title = "Scenario B in the realistic ocean: what NDO-STDSMC saw"
-    paths = save_figure(navigation_figure(run, title), figures_dir / "realism-navigation")
-    return FigureFile(
-        "realism-navigation",
-        title,
-        "Left: the desired path, the true path and the position the controller was given "
-        "(the dead-reckoning estimate from the DVL, corrected by the 1 Hz USBL fixes). Right: "
-        "the navigation's position error over time.",
-        paths,
-    )
+    directory = Path(directory)
+    jobs = []
+    if _read(directory / "metrics.json") is not None:
+        try:
+            run = load_run(directory / "runs" / "B" / "ndo-stdsmc").result
+        except RunDirectoryError:
+            run = None
+        if run is not None and run.eta_meas is not None:
+            jobs.append(
+                FigureJob(
+                    "realism-navigation",
+                    _NAVIGATION_TITLE,
+                    "Left: the desired path, the true path and the position the controller was "
+                    "given (the dead-reckoning estimate from the DVL, corrected by the 1 Hz USBL "
+                    "fixes). Right: the navigation's position error over time.",
+                    partial(_navigation, run, _NAVIGATION_TITLE),
+                    weight=2.0,
+                )
+            )
+    study = _read(directory / "realism.json")
+    if study is not None:
+        jobs.append(
+            FigureJob(
+                "realism",
+                "Paper mode, one effect at a time, and the realistic ocean",
+                f"Median over {study['runs']} paired Monte Carlo plants of the mean of the four "
+                "RMSEs, per controller: paper mode, then the realistic twin's thruster lag, "
+                "current and navigation sensors one at a time, then all of them (hatched). "
+                "Without the navigation filter the super-twisting controllers are off this scale "
+                "(see the table).",
+                partial(study_figure, study),
+            )
+        )
+    return jobs
 
 
-def realistic_section(directory: Path, base: Path) -> str:
-    """The section, or "" when ``reproduce --realistic`` did not run (no ``directory``)."""
+def realistic_section(
+    directory: Path, base: Path, figures: Mapping[str, FigureFile] | None = None
+) -> str:
+    """The section, or "" when ``reproduce --realistic`` did not run (no ``directory``).
+
+    ``figures`` are the saved :func:`realistic_figure_jobs` by stem; without them the section
+    draws its figures itself, into ``base/figures``.
+    """
     single = _read(directory / "metrics.json")
     study = _read(directory / "realism.json")
     if single is None and study is None:
         return ""
+    if figures is None:
+        drawn = render(realistic_figure_jobs(directory), Path(base) / "figures", workers=1)
+        figures = {f.stem: f for f in drawn}
     parts = [
         '<section id="realistic"><h2>The comparison in a realistic ocean</h2>'
         '<p class="lead">The paper\'s scenarios with what a real ROV meets: thrusters with a '
@@ -159,7 +193,7 @@ def realistic_section(directory: Path, base: Path) -> str:
                 rows.append([f"{label} / {kind}", *(fmt_number(rmse.get(a)) for a in AXES)])
         parts.append("<h3>One run each (the scenario files' own plant)</h3>")
         parts.append(H.simple_table_html(["run", *(f"RMSE {a}" for a in AXES)], rows))
-        nav = _navigation_figure(directory, base / "figures")
+        nav = figures.get("realism-navigation")
         if nav is not None:
             parts.append(H.figure_html(nav, base))
     if study is not None:
@@ -203,6 +237,7 @@ def realistic_section(directory: Path, base: Path) -> str:
             parts.append(H.simple_table_html(head, effect_rows))
         items = "".join(f"<li>{H.esc(line)}</li>" for line in verdict_lines(study)[1:])
         parts.append(f"<ul>{items}</ul>")
-        parts.append(H.figure_html(_figure(study, base / "figures"), base))
+        if "realism" in figures:
+            parts.append(H.figure_html(figures["realism"], base))
     parts.append("</section>")
     return "".join(parts)

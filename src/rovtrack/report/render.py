@@ -1,17 +1,31 @@
 """Drawing figure sets and saving them (PNG for the screen, PDF or SVG for papers).
 
 A figure set is a list of :class:`FigureJob` (what to draw, its file stem, title and caption),
-so callers can show progress; :func:`render` draws and saves them one by one.
+so callers can show progress; :func:`render` draws and saves them, in worker processes when
+the machine has more than one core (see :func:`figure_workers`), else one by one here.
+
+Saving costs more than drawing, so :func:`save_figure` does each step once: the constrained
+layout is solved once (at the PNG's resolution) and then frozen for every format, the PNG is
+written as a 256-colour palette image (a third of the RGBA file's size, the same look), and
+PDFs embed their fonts without the OpenType layout tables (GSUB, GPOS, GDEF), which a PDF
+viewer never reads but which cost most of the font subsetting.
 """
 
 from __future__ import annotations
 
+import io
 import os
+import pickle
 import tempfile
-from collections.abc import Callable, Sequence
+import types
+import warnings
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
+from functools import cache
 from pathlib import Path
 
+import numpy as np
 from matplotlib.figure import Figure
 
 from ..provenance import rovtrack_version
@@ -19,16 +33,33 @@ from . import style
 
 #: Vector formats offered beside PNG.
 VECTOR_FORMATS: tuple[str, ...] = ("pdf", "svg")
+#: Environment variable: how many processes draw figures (1: all in this process).
+WORKERS_ENV = "ROVTRACK_FIGURE_WORKERS"
+#: OpenType layout tables left out of fonts embedded in PDF/PS files (text is laid out by
+#: matplotlib before embedding; viewers draw glyphs by index and never read these tables).
+_LAYOUT_TABLES: tuple[str, ...] = ("GSUB", "GPOS", "GDEF", "BASE", "JSTF", "MATH", "kern")
+
+
+class FigureFallbackWarning(UserWarning):
+    """Figures could not be drawn in worker processes and were drawn in this process."""
 
 
 @dataclass
 class FigureJob:
-    """One figure to draw: ``draw()`` builds it; it is saved as ``<stem>.<format>``."""
+    """One figure to draw: ``draw()`` builds it; it is saved as ``<stem>.<format>``.
+
+    ``draw`` should be picklable (a module-level function or a :func:`functools.partial` of
+    one, with picklable arguments) so that a worker process can draw it; a job whose ``draw``
+    is not is drawn in the calling process. ``weight`` is a rough relative cost (e.g. the
+    number of axes): the heaviest jobs are handed out first, so no worker is left with one
+    big figure at the end.
+    """
 
     stem: str
     title: str
     caption: str
     draw: Callable[[], Figure]
+    weight: float = 1.0
 
 
 @dataclass
@@ -57,17 +88,134 @@ def _metadata(fmt: str) -> dict[str, str] | None:
     return None
 
 
+def _freeze_layout(fig: Figure) -> None:
+    """Solve the figure's layout once, as the first PNG save would, and keep it.
+
+    ``savefig`` otherwise runs the layout engine (and a dry-run draw) again for every file.
+    The layout is solved at :data:`style.PNG_DPI`, the resolution it was always solved at.
+    """
+    engine = fig.get_layout_engine()
+    if engine is None or type(engine).__name__ == "PlaceHolderLayoutEngine":
+        return
+    dpi = fig.dpi
+    fig.dpi = style.PNG_DPI
+    try:
+        engine.execute(fig)
+    finally:
+        fig.dpi = dpi
+    fig.set_layout_engine(None)
+    if fig.get_layout_engine() is not None:  # an rcParam asks for a default engine
+        fig.set_layout_engine("none")
+
+
+def _raw_size(fig: Figure, nbytes: int) -> tuple[int, int] | None:
+    """Width and height of the RGBA buffer of ``fig`` at :data:`style.PNG_DPI`.
+
+    The figure's size in pixels is a product of floats that the renderer truncates, so the
+    integer size is taken from the buffer's length, within a pixel of the product.
+    """
+    w, h = (float(v) * style.PNG_DPI for v in fig.get_size_inches())
+    for height in sorted({int(h), round(h)}):
+        if height > 0 and nbytes % (4 * height) == 0:
+            width = nbytes // (4 * height)
+            if abs(width - w) <= 1.0:
+                return width, height
+    return None
+
+
+def _png(fig: Figure, target: str, metadata: dict[str, str] | None) -> None:
+    """Write ``fig`` as a PNG at :data:`style.PNG_DPI`: a 256-colour palette image.
+
+    The figures are flat colours and their anti-aliased edges, which an adaptive 256-colour
+    palette (no dithering) keeps to within a few levels per channel.
+    """
+    from PIL import Image, PngImagePlugin
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="raw", dpi=style.PNG_DPI)
+    data = buf.getbuffer()
+    size = _raw_size(fig, data.nbytes)
+    if size is None:  # not the size expected: let matplotlib write the PNG
+        fig.savefig(target, format="png", dpi=style.PNG_DPI, metadata=metadata)
+        return
+    width, height = size
+    image = Image.frombuffer("RGBA", (width, height), data, "raw", "RGBA", 0, 1)
+    if image.getextrema()[3][0] == 255:  # opaque: the palette needs no alpha
+        image = image.convert("RGB")
+    image = image.quantize(256, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
+    info = PngImagePlugin.PngInfo()
+    for key, value in (metadata or {}).items():
+        info.add_text(key, value)
+    image.save(target, format="png", pnginfo=info, dpi=(style.PNG_DPI, style.PNG_DPI))
+
+
+@cache
+def _lean_subset_module() -> types.ModuleType | None:
+    """``fontTools.subset`` whose ``load_font`` leaves out :data:`_LAYOUT_TABLES`, or None.
+
+    They are removed before fontTools reads them: its subsetter otherwise decompiles them
+    (all of DejaVu Sans' kerning and substitutions) even when told to drop them.
+    """
+    try:
+        from fontTools import subset
+    except ImportError:  # pragma: no cover - matplotlib depends on fontTools
+        return None
+
+    def load_font(*args, **kwargs):
+        font = subset.load_font(*args, **kwargs)
+        for tag in _LAYOUT_TABLES:
+            if tag in font:
+                del font[tag]
+        return font
+
+    lean = types.ModuleType("fontTools.subset")
+
+    def __getattr__(name):  # everything else is fontTools' own
+        return getattr(subset, name)
+
+    lean.__getattr__ = __getattr__
+    lean.load_font = load_font
+    return lean
+
+
+@contextmanager
+def _lean_font_subsetting() -> Iterator[None]:
+    """While saving a PDF/PS file, subset its fonts without the OpenType layout tables.
+
+    matplotlib subsets each embedded TrueType font with fontTools, which spends most of its
+    time on GSUB/GPOS (DejaVu Sans has large ones): about 0.1 s per font, four fonts per
+    figure. Nothing changes on the page. If matplotlib no longer subsets this way, nothing is
+    changed and the files are written as before.
+    """
+    try:
+        from fontTools import subset
+        from matplotlib.backends import _backend_pdf_ps as pdf_ps
+    except ImportError:  # pragma: no cover
+        yield
+        return
+    lean = _lean_subset_module()
+    if lean is None or getattr(pdf_ps, "subset", None) is not subset:
+        yield
+        return
+    pdf_ps.subset = lean
+    try:
+        yield
+    finally:
+        pdf_ps.subset = subset
+
+
 def save_figure(fig: Figure, stem: Path, formats: Sequence[str] = ("png", "pdf")) -> list[Path]:
     """Save ``fig`` as ``stem.<fmt>`` for each format, each file written atomically.
 
     Parameters
     ----------
     fig : matplotlib.figure.Figure
-        The figure.
+        The figure. Its layout is solved once and then kept (the figure has no layout engine
+        afterwards).
     stem : Path
         Output path without suffix; its directory is created.
     formats : sequence of str
-        ``"png"`` (at :data:`style.PNG_DPI`), ``"pdf"``, ``"svg"``.
+        ``"png"`` (at :data:`style.PNG_DPI`, palette colours), ``"pdf"``, ``"svg"``.
 
     Returns
     -------
@@ -77,16 +225,21 @@ def save_figure(fig: Figure, stem: Path, formats: Sequence[str] = ("png", "pdf")
     stem = Path(stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
     written = []
+    with style.context():
+        _freeze_layout(fig)
     for fmt in formats:
         target = stem.with_name(f"{stem.name}.{fmt}")
         fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
         os.close(fd)
         try:
             with style.context():
-                fig.savefig(tmp, format=fmt, dpi=style.PNG_DPI, metadata=_metadata(fmt))
-                if fig.get_layout_engine() is not None:
-                    # The layout is solved by the first save; keep it for the other formats.
-                    fig.set_layout_engine("none")
+                if fmt == "png":
+                    _png(fig, tmp, _metadata(fmt))
+                elif fmt in ("pdf", "ps", "eps"):
+                    with _lean_font_subsetting():
+                        fig.savefig(tmp, format=fmt, dpi=style.PNG_DPI, metadata=_metadata(fmt))
+                else:
+                    fig.savefig(tmp, format=fmt, dpi=style.PNG_DPI, metadata=_metadata(fmt))
             umask = os.umask(0)
             os.umask(umask)
             os.chmod(tmp, 0o666 & ~umask)
@@ -98,13 +251,103 @@ def save_figure(fig: Figure, stem: Path, formats: Sequence[str] = ("png", "pdf")
     return written
 
 
+# --------------------------------------------------------------------------------------------
+# drawing a figure set, in worker processes when there are cores for them
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0)) or 1
+    except (AttributeError, OSError):  # not Linux
+        return os.cpu_count() or 1
+
+
+def figure_workers(jobs: int) -> int:
+    """How many processes draw ``jobs`` figures: one per core (at most one per figure).
+
+    :data:`WORKERS_ENV` (``ROVTRACK_FIGURE_WORKERS``) overrides the core count; ``1`` draws
+    every figure in the calling process.
+    """
+    wanted = _cores()
+    value = os.environ.get(WORKERS_ENV, "").strip()
+    if value:
+        try:
+            wanted = int(value)
+        except ValueError:
+            wanted = 0
+        if wanted < 1:
+            warnings.warn(
+                f"{WORKERS_ENV}={value!r} is not a number >= 1: drawing figures in one "
+                "process per core",
+                FigureFallbackWarning,
+                stacklevel=2,
+            )
+            wanted = _cores()
+    return max(1, min(wanted, jobs))
+
+
+def _draw_and_save(draw: Callable[[], Figure], stem: Path, formats: tuple[str, ...]) -> list[Path]:
+    """Build one figure and save it (in a worker process, or in this one)."""
+    fig = draw()
+    try:
+        return save_figure(fig, stem, formats)
+    finally:
+        fig.clear()
+
+
+#: Modules a drawing process needs; the fork server imports them once for all its workers.
+_PRELOAD = ["rovtrack.report.figures", "rovtrack.report.render", "mpl_toolkits.mplot3d"]
+
+
+def _pool_context():
+    """A multiprocessing context safe beside numba's threads: ``forkserver`` (workers fork
+    from a fresh server process that has imported matplotlib once), else ``spawn``.
+
+    Never plain ``fork``: the calling process may hold numba's or BLAS's threads and locks.
+    """
+    import multiprocessing as mp
+
+    if "forkserver" in mp.get_all_start_methods():
+        ctx = mp.get_context("forkserver")
+        ctx.set_forkserver_preload(["__main__", *_PRELOAD])
+        return ctx
+    return mp.get_context("spawn")
+
+
+def _worker_init() -> None:
+    # one drawing per core: keep numpy's BLAS (if it threads) from oversubscribing
+    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(name, "1")
+
+
+class _Probe(pickle.Pickler):
+    """Pickles a job's callable without its arrays: a cheap test that a worker can take it."""
+
+    def persistent_id(self, obj):
+        return id(obj) if isinstance(obj, np.ndarray) else None
+
+
+def _picklable(job: FigureJob) -> bool:
+    try:
+        _Probe(io.BytesIO(), protocol=pickle.HIGHEST_PROTOCOL).dump(job.draw)
+    except Exception:
+        return False
+    return True
+
+
 def render(
     jobs: Sequence[FigureJob],
     out_dir: Path,
     vector: str = "pdf",
     on_figure: Callable[[FigureFile], None] | None = None,
+    workers: int | None = None,
 ) -> list[FigureFile]:
     """Draw and save every job into ``out_dir``.
+
+    Figures are drawn in ``workers`` processes (default :func:`figure_workers`): each
+    process builds and saves whole figures, so the files are those a serial run writes. With
+    one worker, or if worker processes cannot be started, every figure is drawn here, one
+    after the other (the latter with a :class:`FigureFallbackWarning`).
 
     Parameters
     ----------
@@ -115,23 +358,90 @@ def render(
     vector : {"pdf", "svg"}
         The vector format written beside each PNG.
     on_figure : callable, optional
-        Called with each saved :class:`FigureFile` (for progress display).
+        Called with each saved :class:`FigureFile` (for progress display), in this process,
+        in the order the figures are finished.
+    workers : int, optional
+        Number of drawing processes; default one per core (``ROVTRACK_FIGURE_WORKERS``).
 
     Returns
     -------
     list of FigureFile
+        In ``jobs`` order.
     """
     if vector not in VECTOR_FORMATS:
         raise ValueError(f"vector format must be one of {VECTOR_FORMATS}, got {vector!r}")
-    done = []
-    for job in jobs:
-        fig = job.draw()
-        try:
-            paths = save_figure(fig, Path(out_dir) / job.stem, ("png", vector))
-        finally:
-            fig.clear()
-        saved = FigureFile(job.stem, job.title, job.caption, paths)
-        done.append(saved)
+    jobs = list(jobs)
+    formats = ("png", vector)
+    out_dir = Path(out_dir)
+    n = figure_workers(len(jobs)) if workers is None else max(1, min(workers, len(jobs)))
+    done: dict[int, FigureFile] = {}
+
+    def finish(i: int, paths: list[Path]) -> None:
+        job = jobs[i]
+        done[i] = FigureFile(job.stem, job.title, job.caption, paths)
         if on_figure is not None:
-            on_figure(saved)
-    return done
+            on_figure(done[i])
+
+    if n > 1:
+        _render_parallel(jobs, out_dir, formats, n, finish)
+    for i, job in enumerate(jobs):  # serial, or what the workers could not take
+        if i not in done:
+            finish(i, _draw_and_save(job.draw, out_dir / job.stem, formats))
+    return [done[i] for i in range(len(jobs))]
+
+
+def _render_parallel(jobs, out_dir: Path, formats, n: int, finish) -> None:
+    """Draw the picklable jobs in ``n`` worker processes, calling ``finish`` for each.
+
+    Jobs left undone (not picklable, or the pool could not start) are for the caller to draw.
+    An exception raised while drawing a figure is raised here, as in a serial run.
+    """
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    order = sorted(
+        (i for i, job in enumerate(jobs) if _picklable(job)), key=lambda i: -jobs[i].weight
+    )
+    if len(order) < 2:
+        return
+    try:
+        pool = ProcessPoolExecutor(
+            max_workers=min(n, len(order)), mp_context=_pool_context(), initializer=_worker_init
+        )
+    except (OSError, ValueError, ImportError, NotImplementedError) as exc:
+        _fallback(exc)
+        return
+    try:
+        pending = {}
+        try:
+            for i in order:
+                job = jobs[i]
+                pending[pool.submit(_draw_and_save, job.draw, out_dir / job.stem, formats)] = i
+        except (OSError, BrokenProcessPool, RuntimeError) as exc:  # could not start workers
+            _fallback(exc)
+            for future in pending:
+                future.cancel()
+            return
+        while pending:
+            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for future in finished:
+                i = pending.pop(future)
+                try:
+                    paths = future.result()
+                except BrokenProcessPool as exc:  # a worker died (killed, out of memory)
+                    _fallback(exc)
+                    for other in pending:
+                        other.cancel()
+                    return
+                finish(i, paths)
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _fallback(exc: BaseException) -> None:
+    warnings.warn(
+        f"could not draw figures in worker processes ({type(exc).__name__}: {exc}); "
+        "drawing them in this process",
+        FigureFallbackWarning,
+        stacklevel=4,
+    )
