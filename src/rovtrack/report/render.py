@@ -287,12 +287,12 @@ def figure_workers(jobs: int) -> int:
 
 
 def _draw_and_save(draw: Callable[[], Figure], stem: Path, formats: tuple[str, ...]) -> list[Path]:
-    """Build one figure and save it (in a worker process, or in this one)."""
-    fig = draw()
-    try:
-        return save_figure(fig, stem, formats)
-    finally:
-        fig.clear()
+    """Build one figure and save it (in a worker process, or in this one).
+
+    The figure is left to the garbage collector: ``Figure.clear`` would rebuild every axes'
+    ticks first (5 % of the drawing time) only to throw them away.
+    """
+    return save_figure(draw(), stem, formats)
 
 
 #: Modules a drawing process needs; the fork server imports them once for all its workers.
