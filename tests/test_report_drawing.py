@@ -18,7 +18,7 @@ from matplotlib.lines import Line2D
 from PIL import Image
 from typer.testing import CliRunner
 
-from rovtrack.report import decimate, figures, render, style
+from rovtrack.report import decimate, figures, render, style, workers
 from rovtrack.report.decimate import MinMaxLine, column_of, extrema_indices, plot_series
 from rovtrack.report.figures import Trace
 from rovtrack.report.plans import run_figure_jobs
@@ -291,14 +291,14 @@ def test_an_error_drawing_in_a_worker_reaches_the_caller(tmp_path):
 def test_figure_workers_follow_the_cores_and_the_environment(monkeypatch):
     monkeypatch.delenv(render.WORKERS_ENV, raising=False)
     assert render.figure_workers(1) == 1
-    assert render.figure_workers(100) == render._cores()
+    assert render.figure_workers(100) == workers._cores()
     monkeypatch.setenv(render.WORKERS_ENV, "1")
     assert render.figure_workers(12) == 1
     monkeypatch.setenv(render.WORKERS_ENV, "3")
     assert render.figure_workers(12) == 3 and render.figure_workers(2) == 2
     monkeypatch.setenv(render.WORKERS_ENV, "many")
     with pytest.warns(render.FigureFallbackWarning):
-        assert render.figure_workers(100) == render._cores()
+        assert render.figure_workers(100) == workers._cores()
 
 
 def test_plot_says_what_it_draws(tmp_path):

@@ -228,6 +228,10 @@ def reproduce(
     with errors():
         for directory, *_ in plans:
             prepare_reproduction(directory, pairs)  # --out checked before any simulation
+    if report:  # the figure workers' start-up overlaps the simulations (one core each)
+        from .report.workers import start_workers_early
+
+        start_workers_early()
     tables = []
     with (
         errors(),

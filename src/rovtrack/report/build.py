@@ -15,7 +15,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..control.registry import PAPER_CONTROLLERS
 from ..paper import DIFFERENCES, PAPER_MEAN, PAPER_RMSE, PAPER_SCENARIOS
 from ..provenance import provenance
 from ..sim.result import AXES
@@ -62,6 +61,8 @@ def load_reproduction(out_dir: Path) -> dict[str, dict[str, LoadedRun]]:
     RunDirectoryError
         If no run is found.
     """
+    from ..control.registry import PAPER_CONTROLLERS  # loads the laws (numba): only here
+
     out_dir = Path(out_dir)
     groups: dict[str, dict[str, LoadedRun]] = {}
     for label in PAPER_SCENARIOS:

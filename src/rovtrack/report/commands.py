@@ -32,7 +32,7 @@ def _fail(console: Console, message: str, code: int) -> typer.Exit:
 
 
 def _check_vector(console: Console, vector: str) -> None:
-    from .render import VECTOR_FORMATS
+    from .workers import VECTOR_FORMATS
 
     if vector not in VECTOR_FORMATS:
         raise _fail(
@@ -55,7 +55,7 @@ def _progress(console: Console) -> Progress:
 
 def _drawing(jobs_total: int) -> str:
     """What the figure step is doing, e.g. ``drawing 12 figures in 2 processes``."""
-    from .render import figure_workers
+    from .workers import figure_workers
 
     workers = figure_workers(jobs_total)
     where = f" in {workers} processes" if workers > 1 else ""
@@ -100,6 +100,9 @@ def reproduction_figures(out_dir: Path, err: Console, vector: str = "pdf") -> Pa
     Path
         The report file.
     """
+    from .workers import start_workers_early
+
+    start_workers_early()
     from .build import plan_reproduction, write_reproduction_report
 
     plan = plan_reproduction(out_dir)
@@ -129,9 +132,12 @@ def register(app: typer.Typer) -> None:
         vector: VectorOpt = "pdf",
     ) -> None:
         """Draw one run's figures (paths, errors, observer, thrusters, chattering)."""
+        _check_vector(err, vector)
+        from .workers import start_workers_early
+
+        start_workers_early()  # its imports overlap ours and the loading of the run
         from .build import plan_runs, write_run_figures
 
-        _check_vector(err, vector)
         try:
             plan = plan_runs([run_dir])
         except RunDirectoryError as exc:
@@ -179,9 +185,12 @@ def register(app: typer.Typer) -> None:
         from rich.markup import escape
         from rich.table import Table
 
+        _check_vector(err, vector)
+        from .workers import start_workers_early
+
+        start_workers_early()
         from .build import comparison_metrics, default_compare_dir, plan_runs, write_comparison
 
-        _check_vector(err, vector)
         try:
             plan = plan_runs(run_dirs, label or None)
         except RunDirectoryError as exc:

@@ -16,7 +16,6 @@ from typing import Any
 
 from matplotlib.figure import Figure
 
-from ..control.registry import PAPER_CONTROLLERS
 from . import html as H
 from . import style
 from .render import FigureFile, FigureJob, render
@@ -82,6 +81,8 @@ def _summary_at(entry: dict[str, Any], where: tuple[str, ...]) -> dict[str, Any]
 
 def study_figure(study: dict[str, Any]) -> Figure:
     """Median score per controller: paper mode, one effect at a time, and all effects."""
+    from ..control.registry import PAPER_CONTROLLERS
+
     labels = list(study["scenarios"])
     with style.context():
         fig = Figure(figsize=(11.0, 4.4), layout="constrained")
@@ -170,6 +171,8 @@ def realistic_section(
     ``figures`` are the saved :func:`realistic_figure_jobs` by stem; without them the section
     draws its figures itself, into ``base/figures``.
     """
+    from ..control.registry import PAPER_CONTROLLERS
+
     single = _read(directory / "metrics.json")
     study = _read(directory / "realism.json")
     if single is None and study is None:

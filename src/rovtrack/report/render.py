@@ -30,18 +30,18 @@ from matplotlib.figure import Figure
 
 from ..provenance import rovtrack_version
 from . import style
+from .workers import (  # noqa: F401  (figure_workers, WORKERS_ENV: part of this module's API)
+    VECTOR_FORMATS,
+    WORKERS_ENV,
+    FigureFallbackWarning,
+    _pool_context,
+    _worker_init,
+    figure_workers,
+)
 
-#: Vector formats offered beside PNG.
-VECTOR_FORMATS: tuple[str, ...] = ("pdf", "svg")
-#: Environment variable: how many processes draw figures (1: all in this process).
-WORKERS_ENV = "ROVTRACK_FIGURE_WORKERS"
 #: OpenType layout tables left out of fonts embedded in PDF/PS files (text is laid out by
 #: matplotlib before embedding; viewers draw glyphs by index and never read these tables).
 _LAYOUT_TABLES: tuple[str, ...] = ("GSUB", "GPOS", "GDEF", "BASE", "JSTF", "MATH", "kern")
-
-
-class FigureFallbackWarning(UserWarning):
-    """Figures could not be drawn in worker processes and were drawn in this process."""
 
 
 @dataclass
@@ -255,37 +255,6 @@ def save_figure(fig: Figure, stem: Path, formats: Sequence[str] = ("png", "pdf")
 # drawing a figure set, in worker processes when there are cores for them
 
 
-def _cores() -> int:
-    try:
-        return len(os.sched_getaffinity(0)) or 1
-    except (AttributeError, OSError):  # not Linux
-        return os.cpu_count() or 1
-
-
-def figure_workers(jobs: int) -> int:
-    """How many processes draw ``jobs`` figures: one per core (at most one per figure).
-
-    :data:`WORKERS_ENV` (``ROVTRACK_FIGURE_WORKERS``) overrides the core count; ``1`` draws
-    every figure in the calling process.
-    """
-    wanted = _cores()
-    value = os.environ.get(WORKERS_ENV, "").strip()
-    if value:
-        try:
-            wanted = int(value)
-        except ValueError:
-            wanted = 0
-        if wanted < 1:
-            warnings.warn(
-                f"{WORKERS_ENV}={value!r} is not a number >= 1: drawing figures in one "
-                "process per core",
-                FigureFallbackWarning,
-                stacklevel=2,
-            )
-            wanted = _cores()
-    return max(1, min(wanted, jobs))
-
-
 def _draw_and_save(draw: Callable[[], Figure], stem: Path, formats: tuple[str, ...]) -> list[Path]:
     """Build one figure and save it (in a worker process, or in this one).
 
@@ -293,31 +262,6 @@ def _draw_and_save(draw: Callable[[], Figure], stem: Path, formats: tuple[str, .
     ticks first (5 % of the drawing time) only to throw them away.
     """
     return save_figure(draw(), stem, formats)
-
-
-#: Modules a drawing process needs; the fork server imports them once for all its workers.
-_PRELOAD = ["rovtrack.report.figures", "rovtrack.report.render", "mpl_toolkits.mplot3d"]
-
-
-def _pool_context():
-    """A multiprocessing context safe beside numba's threads: ``forkserver`` (workers fork
-    from a fresh server process that has imported matplotlib once), else ``spawn``.
-
-    Never plain ``fork``: the calling process may hold numba's or BLAS's threads and locks.
-    """
-    import multiprocessing as mp
-
-    if "forkserver" in mp.get_all_start_methods():
-        ctx = mp.get_context("forkserver")
-        ctx.set_forkserver_preload(["__main__", *_PRELOAD])
-        return ctx
-    return mp.get_context("spawn")
-
-
-def _worker_init() -> None:
-    # one drawing per core: keep numpy's BLAS (if it threads) from oversubscribing
-    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(name, "1")
 
 
 class _Probe(pickle.Pickler):
@@ -333,6 +277,55 @@ def _picklable(job: FigureJob) -> bool:
     except Exception:
         return False
     return True
+
+
+#: Arrays at least this large go to the workers through :class:`_ArrayStore` files.
+_SHARED_MIN_BYTES = 64 * 1024
+
+
+class _ArrayStore:
+    """Hands the jobs' large arrays to the workers once, as ``.npy`` files they memory-map.
+
+    Every figure of a scenario overlays the same runs; pickled with each job, their time
+    series went through the pipes once per figure (185 MB for a reproduction). Written once
+    into ``directory`` (the page cache), each worker maps them without a copy.
+    """
+
+    def __init__(self, directory: Path):
+        self.directory = Path(directory)
+        self.names: dict[int, str] = {}
+        self.keep: list[np.ndarray] = []  # ids stay unique while the arrays live
+
+    def _persistent_id(self, obj):
+        if type(obj) is not np.ndarray or obj.dtype.hasobject or obj.nbytes < _SHARED_MIN_BYTES:
+            return None
+        name = self.names.get(id(obj))
+        if name is None:
+            name = f"{len(self.names)}.npy"
+            np.save(self.directory / name, obj, allow_pickle=False)
+            self.names[id(obj)] = name
+            self.keep.append(obj)
+        return ("rovtrack-array", str(self.directory / name))
+
+    def dumps(self, obj) -> bytes:
+        buf = io.BytesIO()
+        pickler = pickle.Pickler(buf, protocol=pickle.HIGHEST_PROTOCOL)
+        pickler.persistent_id = self._persistent_id
+        pickler.dump(obj)
+        return buf.getvalue()
+
+
+class _ArrayLoader(pickle.Unpickler):
+    def persistent_load(self, pid):
+        kind, path = pid
+        if kind != "rovtrack-array":
+            raise pickle.UnpicklingError(f"unknown persistent id {kind!r}")
+        return np.load(path, mmap_mode="r", allow_pickle=False)
+
+
+def _draw_stored(payload: bytes, stem: Path, formats: tuple[str, ...]) -> list[Path]:
+    """:func:`_draw_and_save` of a job pickled by :class:`_ArrayStore` (in a worker)."""
+    return _draw_and_save(_ArrayLoader(io.BytesIO(payload)).load(), stem, formats)
 
 
 def render(
@@ -411,12 +404,15 @@ def _render_parallel(jobs, out_dir: Path, formats, n: int, finish) -> None:
     except (OSError, ValueError, ImportError, NotImplementedError) as exc:
         _fallback(exc)
         return
+    shared = tempfile.TemporaryDirectory(prefix="rovtrack-figures-")
     try:
+        store = _ArrayStore(Path(shared.name))
         pending = {}
         try:
             for i in order:
                 job = jobs[i]
-                pending[pool.submit(_draw_and_save, job.draw, out_dir / job.stem, formats)] = i
+                payload = store.dumps(job.draw)
+                pending[pool.submit(_draw_stored, payload, out_dir / job.stem, formats)] = i
         except (OSError, BrokenProcessPool, RuntimeError) as exc:  # could not start workers
             _fallback(exc)
             for future in pending:
@@ -436,6 +432,7 @@ def _render_parallel(jobs, out_dir: Path, formats, n: int, finish) -> None:
                 finish(i, paths)
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+        shared.cleanup()
 
 
 def _fallback(exc: BaseException) -> None:
