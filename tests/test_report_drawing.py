@@ -281,11 +281,13 @@ def test_without_worker_processes_figures_are_drawn_here(tmp_path, monkeypatch):
 
 def test_an_error_drawing_in_a_worker_reaches_the_caller(tmp_path):
     no_observer = Trace("DSMC", _result(observer=False), "black")
-    jobs = _jobs()[:1] + [
-        render.FigureJob("bad", "t", "c", partial(figures.disturbance_figure, no_observer, "t"))
-    ]
-    with pytest.raises(ValueError, match="no disturbance observer"):
+    bad = partial(figures.disturbance_figure, no_observer, "t")
+    # the heaviest job goes to the worker process; this process draws the lighter one
+    jobs = _jobs()[:1] + [render.FigureJob("bad", "t", "c", bad, weight=100.0)]
+    with pytest.raises(ValueError, match="no disturbance observer") as raised:
         render.render(jobs, tmp_path, workers=2)
+    assert type(raised.value.__cause__).__name__ == "_RemoteTraceback"  # from the worker
+    assert (tmp_path / "paths.png").exists()  # drawn here meanwhile
 
 
 def test_figure_workers_follow_the_cores_and_the_environment(monkeypatch):

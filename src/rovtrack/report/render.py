@@ -178,14 +178,45 @@ def _lean_subset_module() -> types.ModuleType | None:
     return lean
 
 
+#: Font subsets made in this process: (font file, face, glyphs) -> (font bytes, glyph map).
+_SUBSETS: dict[tuple[str, int, frozenset], tuple[bytes, dict]] = {}
+
+
+def _remembered(get_glyphs_subset, pdf_ps):
+    """``get_glyphs_subset`` that makes each distinct subset once per process.
+
+    A figure set asks for the same subsets again and again (a single glyph of DejaVu Sans in
+    most PDFs; the same tick-label digits): each took a full parse of the font (30 ms).
+    """
+
+    @contextmanager
+    def replay(data: bytes, glyph_map: dict):
+        from fontTools.ttLib import TTFont
+
+        with TTFont(io.BytesIO(data)) as font:
+            yield types.SimpleNamespace(font=font, glyph_index_map=glyph_map)
+
+    def remembered(fontfile, glyphs):
+        glyphs = frozenset(glyphs)
+        key = (str(fontfile), int(getattr(fontfile, "face_index", 0) or 0), glyphs)
+        if key not in _SUBSETS:
+            with get_glyphs_subset(fontfile, glyphs) as made:
+                data = pdf_ps.font_as_file(made.font).getvalue()
+                _SUBSETS[key] = (data, dict(made.glyph_index_map))
+        return replay(*_SUBSETS[key])
+
+    return remembered
+
+
 @contextmanager
 def _lean_font_subsetting() -> Iterator[None]:
-    """While saving a PDF/PS file, subset its fonts without the OpenType layout tables.
+    """While saving a PDF/PS file, subset its fonts without the OpenType layout tables, and
+    each distinct subset once per process (:func:`_remembered`).
 
-    matplotlib subsets each embedded TrueType font with fontTools, which spends most of its
-    time on GSUB/GPOS (DejaVu Sans has large ones): about 0.1 s per font, four fonts per
-    figure. Nothing changes on the page. If matplotlib no longer subsets this way, nothing is
-    changed and the files are written as before.
+    matplotlib subsets each embedded TrueType font with fontTools, which spent most of its
+    time on GSUB/GPOS (DejaVu Sans has large ones): about 0.1 s per font, four to six fonts
+    per figure. Nothing changes on the page. If matplotlib no longer subsets this way, nothing
+    is changed and the files are written as before.
     """
     try:
         from fontTools import subset
@@ -194,14 +225,22 @@ def _lean_font_subsetting() -> Iterator[None]:
         yield
         return
     lean = _lean_subset_module()
-    if lean is None or getattr(pdf_ps, "subset", None) is not subset:
+    original = getattr(pdf_ps, "get_glyphs_subset", None)
+    if (
+        lean is None
+        or getattr(pdf_ps, "subset", None) is not subset
+        or not callable(original)
+        or not callable(getattr(pdf_ps, "font_as_file", None))
+    ):
         yield
         return
     pdf_ps.subset = lean
+    pdf_ps.get_glyphs_subset = _remembered(original, pdf_ps)
     try:
         yield
     finally:
         pdf_ps.subset = subset
+        pdf_ps.get_glyphs_subset = original
 
 
 def save_figure(fig: Figure, stem: Path, formats: Sequence[str] = ("png", "pdf")) -> list[Path]:
@@ -337,10 +376,11 @@ def render(
 ) -> list[FigureFile]:
     """Draw and save every job into ``out_dir``.
 
-    Figures are drawn in ``workers`` processes (default :func:`figure_workers`): each
-    process builds and saves whole figures, so the files are those a serial run writes. With
-    one worker, or if worker processes cannot be started, every figure is drawn here, one
-    after the other (the latter with a :class:`FigureFallbackWarning`).
+    Figures are drawn by ``workers`` processes (default :func:`figure_workers`): this one
+    and ``workers - 1`` worker processes. Each builds and saves whole figures, so the files
+    are those a serial run writes. With one worker, or if worker processes cannot be
+    started, every figure is drawn here, one after the other (the latter with a
+    :class:`FigureFallbackWarning`).
 
     Parameters
     ----------
@@ -354,7 +394,8 @@ def render(
         Called with each saved :class:`FigureFile` (for progress display), in this process,
         in the order the figures are finished.
     workers : int, optional
-        Number of drawing processes; default one per core (``ROVTRACK_FIGURE_WORKERS``).
+        Number of drawing processes, this one included; default one per core
+        (``ROVTRACK_FIGURE_WORKERS``).
 
     Returns
     -------
@@ -384,55 +425,86 @@ def render(
 
 
 def _render_parallel(jobs, out_dir: Path, formats, n: int, finish) -> None:
-    """Draw the picklable jobs in ``n`` worker processes, calling ``finish`` for each.
+    """Draw the jobs in this process and ``n - 1`` worker processes, calling ``finish`` for
+    each figure saved.
 
-    Jobs left undone (not picklable, or the pool could not start) are for the caller to draw.
-    An exception raised while drawing a figure is raised here, as in a serial run.
+    The workers take the heaviest jobs first, one at a time; between two of its own figures
+    this process hands the next heavy job to a worker that is free, and itself draws the
+    lightest one left, so no core waits while figures remain. Jobs left undone (not
+    picklable, or the workers could not start) are for the caller to draw. An exception
+    raised while drawing a figure is raised here, as in a serial run.
     """
+    from collections import deque
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
 
     order = sorted(
         (i for i, job in enumerate(jobs) if _picklable(job)), key=lambda i: -jobs[i].weight
     )
-    if len(order) < 2:
+    helpers = min(n - 1, len(order) - 1)
+    if helpers < 1:
         return
     try:
         pool = ProcessPoolExecutor(
-            max_workers=min(n, len(order)), mp_context=_pool_context(), initializer=_worker_init
+            max_workers=helpers, mp_context=_pool_context(), initializer=_worker_init
         )
     except (OSError, ValueError, ImportError, NotImplementedError) as exc:
         _fallback(exc)
         return
-    shared = tempfile.TemporaryDirectory(prefix="rovtrack-figures-")
+    shared = None
+    queue = deque(order)
+    pending: dict = {}
+
+    def collect(block: bool) -> bool:
+        """Finish what the workers have done; False if they can no longer work."""
+        if not pending:
+            return True
+        finished, _ = wait(pending, timeout=None if block else 0, return_when=FIRST_COMPLETED)
+        for future in finished:
+            i = pending.pop(future)
+            try:
+                paths = future.result()
+            except BrokenProcessPool as exc:  # a worker died (killed, out of memory)
+                _fallback(exc)
+                queue.extend(pending.pop(f) for f in list(pending))
+                return False
+            finish(i, paths)
+        return True
+
     try:
-        store = _ArrayStore(Path(shared.name))
-        pending = {}
         try:
-            for i in order:
-                job = jobs[i]
-                payload = store.dumps(job.draw)
-                pending[pool.submit(_draw_stored, payload, out_dir / job.stem, formats)] = i
-        except (OSError, BrokenProcessPool, RuntimeError) as exc:  # could not start workers
+            shared = tempfile.TemporaryDirectory(prefix="rovtrack-figures-")
+            store = _ArrayStore(Path(shared.name))
+        except OSError as exc:
             _fallback(exc)
-            for future in pending:
-                future.cancel()
             return
-        while pending:
-            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
-            for future in finished:
-                i = pending.pop(future)
+        working = True
+        while queue or pending:
+            while working and queue and len(pending) < helpers:
+                i = queue.popleft()
                 try:
-                    paths = future.result()
-                except BrokenProcessPool as exc:  # a worker died (killed, out of memory)
+                    payload = store.dumps(jobs[i].draw)
+                    future = pool.submit(_draw_stored, payload, out_dir / jobs[i].stem, formats)
+                except (OSError, BrokenProcessPool, RuntimeError) as exc:  # workers gone
                     _fallback(exc)
-                    for other in pending:
-                        other.cancel()
-                    return
-                finish(i, paths)
+                    queue.appendleft(i)
+                    working = False
+                    break
+                pending[future] = i
+            working = collect(block=False) and working
+            if queue:  # this process draws the lightest figure left
+                i = queue.pop()
+                finish(i, _draw_and_save(jobs[i].draw, out_dir / jobs[i].stem, formats))
+            elif pending:
+                working = collect(block=True) and working
+            if not working:
+                return  # the caller draws what is left
     finally:
+        for future in pending:
+            future.cancel()
         pool.shutdown(wait=True, cancel_futures=True)
-        shared.cleanup()
+        if shared is not None:
+            shared.cleanup()
 
 
 def _fallback(exc: BaseException) -> None:
