@@ -290,17 +290,41 @@ def test_an_error_drawing_in_a_worker_reaches_the_caller(tmp_path):
     assert (tmp_path / "paths.png").exists()  # drawn here meanwhile
 
 
-def test_figure_workers_follow_the_cores_and_the_environment(monkeypatch):
+def test_figure_workers_follow_the_free_cores_and_the_environment(monkeypatch):
     monkeypatch.delenv(render.WORKERS_ENV, raising=False)
-    assert render.figure_workers(1) == 1
-    assert render.figure_workers(100) == workers._cores()
+    monkeypatch.setattr(workers, "_cores", lambda: 4)
+    monkeypatch.setattr(workers, "busy_cores", lambda: 0.0)  # an idle machine
+    assert render.figure_workers(1) == 1 and render.figure_workers(100) == 4
+    monkeypatch.setattr(workers, "busy_cores", lambda: 2.7)  # others keep 3 cores busy
+    assert render.figure_workers(100) == 1
+    monkeypatch.setattr(workers, "busy_cores", lambda: 9.0)
+    assert render.figure_workers(100) == 1  # always one: this process
     monkeypatch.setenv(render.WORKERS_ENV, "1")
     assert render.figure_workers(12) == 1
-    monkeypatch.setenv(render.WORKERS_ENV, "3")
+    monkeypatch.setenv(render.WORKERS_ENV, "3")  # whatever the load
     assert render.figure_workers(12) == 3 and render.figure_workers(2) == 2
     monkeypatch.setenv(render.WORKERS_ENV, "many")
+    monkeypatch.setattr(workers, "busy_cores", lambda: 0.0)
     with pytest.warns(render.FigureFallbackWarning):
-        assert render.figure_workers(100) == workers._cores()
+        assert render.figure_workers(100) == 4
+
+
+def test_busy_cores_reads_the_run_queue_and_the_load(monkeypatch, tmp_path):
+    loadavg = tmp_path / "loadavg"
+    monkeypatch.setattr(workers, "_LOADAVG", str(loadavg))
+    for text, busy in (
+        ("0.10 0.20 0.30 1/200 999", 0.0),  # only this process runs
+        ("3.20 2.00 2.00 3/200 999", 2.0),  # two others run now
+        ("0.50 1.00 1.00 4/200 999", 0.5),  # three just started: the load says half a core
+    ):
+        loadavg.write_text(text)
+        monkeypatch.setattr(workers, "_load_sample", None)
+        assert workers.busy_cores() == pytest.approx(busy)
+    loadavg.write_text("9.0 9.0 9.0 9/200 999")
+    assert workers.busy_cores() == pytest.approx(0.5)  # one sample serves for a while
+    monkeypatch.setattr(workers, "_load_sample", None)
+    monkeypatch.setattr(workers, "_LOADAVG", str(tmp_path / "missing"))
+    assert workers.busy_cores() == 0.0
 
 
 def test_plot_says_what_it_draws(tmp_path):

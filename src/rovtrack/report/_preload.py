@@ -1,9 +1,10 @@
 """Imported once by the fork server that starts the figure workers (:func:`.render.render`).
 
 Everything a worker needs is loaded here, and warmed by drawing and saving a tiny figure
-(fonts, the mathtext parser, the PDF backend) and computing one total variation (numba's
-cached code): each worker is then forked ready, instead of paying this for itself. The fork
-server is a fresh interpreter that starts no thread, so forking it is safe.
+(fonts, the mathtext parser, the PDF backend): each worker is then forked ready, instead of
+paying this for itself. The fork server is a fresh interpreter that starts no thread, so
+forking it is safe. (numba is not loaded: the one figure that needs it, chattering, is among
+the light ones that the command's own process draws.)
 """
 
 from __future__ import annotations
@@ -12,13 +13,10 @@ from __future__ import annotations
 def _warm() -> None:
     import io
 
-    import numpy as np
     from matplotlib.figure import Figure
 
-    from ..metrics import total_variation
     from . import render, style
 
-    total_variation(np.zeros((3, 2)))
     with style.context():
         fig = Figure(figsize=(2.0, 1.0), layout="constrained")
         ax = fig.add_subplot()

@@ -7,6 +7,7 @@ fork server (:func:`start_workers_early`) before it loads anything heavy itself.
 from __future__ import annotations
 
 import os
+import time
 import warnings
 
 #: Vector formats offered beside PNG.
@@ -26,28 +27,59 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
-def figure_workers(jobs: int) -> int:
-    """How many processes draw ``jobs`` figures: one per core (at most one per figure).
+#: The kernel's load figures (Linux).
+_LOADAVG = "/proc/loadavg"
+#: How long a sample of the machine's load is reused, s.
+_LOAD_SAMPLE_S = 30.0
+_load_sample: tuple[float, float] | None = None  # (monotonic time, busy cores)
 
-    :data:`WORKERS_ENV` (``ROVTRACK_FIGURE_WORKERS``) overrides the core count; ``1`` draws
-    every figure in the calling process.
+
+def busy_cores() -> float:
+    """How many cores other processes keep busy: the smaller of the tasks runnable now (less
+    this one) and the 1-minute load average, from ``/proc/loadavg`` (0 where there is none).
+
+    Sampled at most every 30 s, so that one command decides once.
     """
-    wanted = _cores()
+    global _load_sample
+    now = time.monotonic()
+    if _load_sample is not None and now - _load_sample[0] < _LOAD_SAMPLE_S:
+        return _load_sample[1]
+    try:
+        with open(_LOADAVG, encoding="ascii") as fh:
+            fields = fh.read().split()
+        busy = max(0.0, min(float(fields[3].split("/")[0]) - 1.0, float(fields[0])))
+    except (OSError, ValueError, IndexError):
+        busy = 0.0
+    _load_sample = (now, busy)
+    return busy
+
+
+def figure_workers(jobs: int) -> int:
+    """How many processes draw ``jobs`` figures (the caller's included): one per core that
+    other processes leave free (:func:`busy_cores`; a core counts as taken when it is more
+    than half busy), at least one, at most one per figure.
+
+    A second process pays for itself only on an idle core: on a machine busy with other work
+    it costs the start of a worker (a second matplotlib) and gains no time, as ``make -l``
+    knows. :data:`WORKERS_ENV` (``ROVTRACK_FIGURE_WORKERS``) sets the number whatever the
+    load; ``1`` draws every figure in the calling process.
+    """
     value = os.environ.get(WORKERS_ENV, "").strip()
     if value:
         try:
             wanted = int(value)
         except ValueError:
             wanted = 0
-        if wanted < 1:
-            warnings.warn(
-                f"{WORKERS_ENV}={value!r} is not a number >= 1: drawing figures in one "
-                "process per core",
-                FigureFallbackWarning,
-                stacklevel=2,
-            )
-            wanted = _cores()
-    return max(1, min(wanted, jobs))
+        if wanted >= 1:
+            return max(1, min(wanted, jobs))
+        warnings.warn(
+            f"{WORKERS_ENV}={value!r} is not a number >= 1: drawing figures in one "
+            "process per free core",
+            FigureFallbackWarning,
+            stacklevel=2,
+        )
+    free = _cores() - int(busy_cores() + 0.5)
+    return max(1, min(free, jobs))
 
 
 #: What the fork server imports (and warms) once for all its workers.
