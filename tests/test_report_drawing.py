@@ -196,10 +196,11 @@ def test_series_that_cannot_be_decimated_are_drawn_whole():
 # ---------------------------------------------------------------------------- saving
 
 
-def test_png_is_a_palette_image_that_looks_like_matplotlibs(tmp_path):
-    job = next(j for j in _jobs() if j.stem == "thrusters")
+@pytest.mark.parametrize("stem", ["thrusters", "paths"])
+def test_png_is_a_palette_image_that_looks_like_matplotlibs(tmp_path, stem):
+    job = next(j for j in _jobs() if j.stem == stem)
     fig = job.draw()
-    (png,) = render.save_figure(fig, tmp_path / "thrusters", ("png",))
+    (png,) = render.save_figure(fig, tmp_path / stem, ("png",))
     reference = tmp_path / "reference.png"
     fig.savefig(reference, dpi=style.PNG_DPI)  # layout already fixed: the same picture
     with Image.open(png) as im:
@@ -207,9 +208,26 @@ def test_png_is_a_palette_image_that_looks_like_matplotlibs(tmp_path):
         assert im.text["Software"].startswith("rovtrack")
     ours, theirs = _pixels(png), _pixels(reference)
     assert ours.shape == theirs.shape
+    # the flat colours (background, the 3-D view's grey panes, grid, lines) are exact
+    rgb = theirs.astype(np.int64)
+    keys = (rgb[..., 0] << 16) | (rgb[..., 1] << 8) | rgb[..., 2]
+    values, counts = np.unique(keys, return_counts=True)
+    flat = np.isin(keys, values[np.argsort(counts)[::-1][:32]])
+    assert flat.mean() > 0.9
+    assert np.array_equal(ours[flat], theirs[flat])
+    # the anti-aliased edges within a few levels
     diff = np.abs(ours - theirs).max(axis=2)
-    assert (diff > 24).mean() < 0.001 and np.median(diff) <= 2
+    assert diff.max() <= 64 and (diff > 16).mean() < 0.001
     assert png.stat().st_size < 0.6 * reference.stat().st_size
+
+
+def test_a_palette_image_of_few_colours_is_exact():
+    rgb = np.full((40, 60, 3), 255, dtype=np.uint8)
+    rgb[10:20, 5:50] = (0, 114, 178)
+    rgb[25:30, :, :] = np.arange(60, dtype=np.uint8)[:, None] * 2  # 60 greys
+    image = render._palette_image(rgb)
+    assert image.mode == "P"
+    assert np.array_equal(np.asarray(image.convert("RGB")), rgb)
 
 
 def test_pdf_fonts_are_embedded_without_layout_tables(tmp_path):

@@ -6,7 +6,7 @@ the machine has more than one core (see :func:`figure_workers`), else one by one
 
 Saving costs more than drawing, so :func:`save_figure` does each step once: the constrained
 layout is solved once (at the PNG's resolution) and then frozen for every format, the PNG is
-written as a 256-colour palette image (a third of the RGBA file's size, the same look), and
+written as a 256-colour palette image (40 % of the RGBA file's size, the same look), and
 PDFs embed their fonts without the OpenType layout tables (GSUB, GPOS, GDEF), which a PDF
 viewer never reads but which cost most of the font subsetting.
 """
@@ -123,26 +123,72 @@ def _raw_size(fig: Figure, nbytes: int) -> tuple[int, int] | None:
     return None
 
 
-def _png(fig: Figure, target: str, metadata: dict[str, str] | None) -> None:
-    """Write ``fig`` as a PNG at :data:`style.PNG_DPI`: a 256-colour palette image.
+#: Colours of a PNG's palette that are taken as they are, the most frequent first (the
+#: background, the panes of a 3-D view, grid lines, each line's own colour, ...).
+_EXACT_COLOURS = 64
 
-    The figures are flat colours and their anti-aliased edges, which an adaptive 256-colour
-    palette (no dithering) keeps to within a few levels per channel.
+
+def _palette_image(rgb: np.ndarray):
+    """A 256-colour palette image of ``rgb`` (H, W, 3 uint8) that keeps its flat colours.
+
+    The :data:`_EXACT_COLOURS` most frequent colours are kept exactly; the rest of the
+    palette is an octree's choice for the anti-aliased edges; every pixel then takes the
+    nearest palette colour (computed exactly: Pillow's own mapping rounds colours to 5 bits
+    per channel, which turns a 3-D view's light-grey panes white). An image of at most 256
+    colours is kept exactly.
     """
-    from PIL import Image, PngImagePlugin
+    from PIL import Image
+
+    flat = (
+        (rgb[..., 0].astype(np.uint32) << 16) | (rgb[..., 1].astype(np.uint32) << 8) | rgb[..., 2]
+    ).ravel()
+    sample, counts = np.unique(flat[::97], return_counts=True)
+    background = sample[counts.argmax()]
+    others = flat != background
+    colours, where, counts = np.unique(flat[others], return_inverse=True, return_counts=True)
+    if colours.size < 256:
+        palette = np.concatenate(([background], colours))
+    else:
+        frequent = colours[np.argsort(counts, kind="stable")[::-1][: _EXACT_COLOURS - 1]]
+        octree = Image.fromarray(rgb, mode="RGB").quantize(
+            256 - _EXACT_COLOURS, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE
+        )
+        edges = np.asarray(octree.getpalette()[: 3 * (256 - _EXACT_COLOURS)], dtype=np.uint32)
+        edges = (edges[0::3] << 16) | (edges[1::3] << 8) | edges[2::3]
+        exact = np.concatenate(([background], frequent))
+        palette = np.concatenate((exact, np.setdiff1d(edges, exact)))[:256]
+
+    def channels(keys: np.ndarray) -> np.ndarray:
+        return np.stack(((keys >> 16) & 255, (keys >> 8) & 255, keys & 255), axis=1).astype(
+            np.int32
+        )
+
+    pal, wanted = channels(palette), channels(colours)
+    nearest = np.empty(colours.size, dtype=np.uint8)
+    for s in range(0, colours.size, 2048):
+        d = ((wanted[s : s + 2048, None, :] - pal[None, :, :]) ** 2).sum(axis=2)
+        nearest[s : s + 2048] = d.argmin(axis=1)
+    index = np.zeros(flat.size, dtype=np.uint8)  # palette entry 0: the background
+    index[others] = nearest[where.ravel()]
+    image = Image.fromarray(index.reshape(rgb.shape[:2]), mode="P")
+    image.putpalette(pal.astype(np.uint8).ravel().tolist())
+    return image
+
+
+def _png(fig: Figure, target: str, metadata: dict[str, str] | None) -> None:
+    """Write ``fig`` as a PNG at :data:`style.PNG_DPI`: a 256-colour palette image
+    (:func:`_palette_image`) when the figure is opaque, else matplotlib's RGBA PNG."""
+    from PIL import PngImagePlugin
 
     buf = io.BytesIO()
     fig.savefig(buf, format="raw", dpi=style.PNG_DPI)
     data = buf.getbuffer()
     size = _raw_size(fig, data.nbytes)
-    if size is None:  # not the size expected: let matplotlib write the PNG
+    rgba = None if size is None else np.frombuffer(data, np.uint8).reshape(size[1], size[0], 4)
+    if rgba is None or rgba[..., 3].min() < 255:  # not the size expected, or transparent
         fig.savefig(target, format="png", dpi=style.PNG_DPI, metadata=metadata)
         return
-    width, height = size
-    image = Image.frombuffer("RGBA", (width, height), data, "raw", "RGBA", 0, 1)
-    if image.getextrema()[3][0] == 255:  # opaque: the palette needs no alpha
-        image = image.convert("RGB")
-    image = image.quantize(256, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
+    image = _palette_image(np.ascontiguousarray(rgba[..., :3]))
     info = PngImagePlugin.PngInfo()
     for key, value in (metadata or {}).items():
         info.add_text(key, value)
