@@ -189,8 +189,14 @@ def test_series_that_cannot_be_decimated_are_drawn_whole():
     gap = plot_series(ax, np.arange(100.0), np.where(np.arange(100) == 50, np.nan, 1.0))
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
+    x = np.arange(20_000.0)
+    markers = plot_series(ax, x, np.sin(x), marker="o")
+    steps = plot_series(ax, x, np.sin(x), drawstyle="steps-post")
+    plain = plot_series(ax, x, np.sin(x))
     renderer = FigureCanvasAgg(fig).get_renderer()
     assert backwards.draw_indices(renderer) is None and gap.draw_indices(renderer) is None
+    assert markers.draw_indices(renderer) is None and steps.draw_indices(renderer) is None
+    assert plain.draw_indices(renderer) is not None
 
 
 # ---------------------------------------------------------------------------- saving

@@ -13,8 +13,9 @@ The column width is decided when the figure is drawn, from the axes' size in tha
   width, which spills into the next pixel, follows the samples too;
 - vector output (PDF, SVG): 1/:data:`VECTOR_DPI` inch, finer than print needs.
 
-A series is drawn whole when that would not drop at least a tenth of its samples, or when its
-times are not in order or a value is not finite. The line's data (``get_xdata`` /
+A series is drawn whole when that would not drop at least a tenth of its samples, when its
+times are not in order or a value is not finite, or when it has markers or a step style
+(where every sample shows). The line's data (``get_xdata`` /
 ``get_ydata``) stay every sample.
 """
 
@@ -92,6 +93,8 @@ class MinMaxLine(Line2D):
             return None
         if x.ndim != 1 or x.shape != y.shape or x.size <= 8:
             return None
+        if self.get_drawstyle() != "default" or str(self.get_marker()) not in ("None", "", " "):
+            return None  # steps or markers: every sample is seen
         if not (np.isfinite(x).all() and np.isfinite(y).all() and (np.diff(x) >= 0).all()):
             return None
         xy = self.get_transform().transform(np.column_stack((x, y)))

@@ -224,6 +224,8 @@ def _lean_subset_module() -> types.ModuleType | None:
     return lean
 
 
+#: At most this many font subsets are remembered (about 30 kB each).
+_MAX_SUBSETS = 512
 #: Font subsets made in this process: (font file, face, glyphs) -> (font bytes, glyph map).
 _SUBSETS: dict[tuple[str, int, frozenset], tuple[bytes, dict]] = {}
 
@@ -246,6 +248,8 @@ def _remembered(get_glyphs_subset, pdf_ps):
         glyphs = frozenset(glyphs)
         key = (str(fontfile), int(getattr(fontfile, "face_index", 0) or 0), glyphs)
         if key not in _SUBSETS:
+            if len(_SUBSETS) >= _MAX_SUBSETS:  # a long session: start again
+                _SUBSETS.clear()
             with get_glyphs_subset(fontfile, glyphs) as made:
                 data = pdf_ps.font_as_file(made.font).getvalue()
                 _SUBSETS[key] = (data, dict(made.glyph_index_map))
