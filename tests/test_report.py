@@ -69,8 +69,10 @@ def _nonempty(path: Path) -> bool:
 
 
 def _assert_self_contained(text: str) -> None:
-    assert "http://" not in text and "https://" not in text
-    assert "//cdn" not in text and "@import" not in text
+    # the embedded images' base64 may spell anything ("//cdn" included): look outside them
+    markup = re.sub(r'src="data:image/png;base64,[A-Za-z0-9+/=]*"', 'src="data:"', text)
+    assert "http://" not in markup and "https://" not in markup
+    assert "//cdn" not in markup and "@import" not in markup
     # every src= is an embedded image; every href= an in-page anchor or a relative file
     for src in re.findall(r'src="([^"]*)"', text):
         assert src.startswith("data:image/png;base64,"), src[:60]
