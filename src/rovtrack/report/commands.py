@@ -32,7 +32,7 @@ def _fail(console: Console, message: str, code: int) -> typer.Exit:
 
 
 def _check_vector(console: Console, vector: str) -> None:
-    from .render import VECTOR_FORMATS
+    from .workers import VECTOR_FORMATS
 
     if vector not in VECTOR_FORMATS:
         raise _fail(
@@ -53,8 +53,23 @@ def _progress(console: Console) -> Progress:
     )
 
 
+def _drawing(jobs_total: int) -> str:
+    """What the figure step is doing, e.g. ``drawing 12 figures in 2 processes``."""
+    from .workers import figure_workers
+
+    workers = figure_workers(jobs_total)
+    where = f" in {workers} processes" if workers > 1 else ""
+    return f"drawing {jobs_total} figure{'s' if jobs_total != 1 else ''}{where}"
+
+
 def _draw(console: Console, jobs_total: int, what: str, write):
-    """Run ``write(on_figure)`` under a progress bar of ``jobs_total`` figures."""
+    """Run ``write(on_figure)`` under a progress bar of ``jobs_total`` figures.
+
+    A console that is not a terminal (a log file) shows no live bar, only its last state: it
+    gets one line first, so a reader knows what the wait is.
+    """
+    if not console.is_terminal:
+        console.print(f"rovtrack: {what} …", markup=False, highlight=False, soft_wrap=True)
     with _progress(console) as progress:
         task = progress.add_task(what, total=jobs_total)
 
@@ -85,13 +100,16 @@ def reproduction_figures(out_dir: Path, err: Console, vector: str = "pdf") -> Pa
     Path
         The report file.
     """
+    from .workers import start_workers_early
+
+    start_workers_early()
     from .build import plan_reproduction, write_reproduction_report
 
     plan = plan_reproduction(out_dir)
     return _draw(
         err,
         len(plan.jobs),
-        "drawing figures",
+        _drawing(len(plan.jobs)),
         lambda cb: write_reproduction_report(plan, out_dir, vector, cb),
     )
 
@@ -114,9 +132,12 @@ def register(app: typer.Typer) -> None:
         vector: VectorOpt = "pdf",
     ) -> None:
         """Draw one run's figures (paths, errors, observer, thrusters, chattering)."""
+        _check_vector(err, vector)
+        from .workers import start_workers_early
+
+        start_workers_early()  # its imports overlap ours and the loading of the run
         from .build import plan_runs, write_run_figures
 
-        _check_vector(err, vector)
         try:
             plan = plan_runs([run_dir])
         except RunDirectoryError as exc:
@@ -126,7 +147,7 @@ def register(app: typer.Typer) -> None:
             figs = _draw(
                 err,
                 len(plan.jobs),
-                "drawing figures",
+                _drawing(len(plan.jobs)),
                 lambda cb: write_run_figures(plan, target, vector, cb),
             )
         except RovtrackError as exc:
@@ -164,9 +185,12 @@ def register(app: typer.Typer) -> None:
         from rich.markup import escape
         from rich.table import Table
 
+        _check_vector(err, vector)
+        from .workers import start_workers_early
+
+        start_workers_early()
         from .build import comparison_metrics, default_compare_dir, plan_runs, write_comparison
 
-        _check_vector(err, vector)
         try:
             plan = plan_runs(run_dirs, label or None)
         except RunDirectoryError as exc:
@@ -179,7 +203,7 @@ def register(app: typer.Typer) -> None:
             page = _draw(
                 err,
                 len(plan.jobs),
-                "drawing figures",
+                _drawing(len(plan.jobs)),
                 lambda cb: write_comparison(plan, target, vector, cb),
             )
         except RovtrackError as exc:
