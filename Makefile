@@ -5,8 +5,13 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+# pytest-xdist workers for `make test` (CI has 2 cores; `make test WORKERS=0` runs in one process).
+# --dist loadfile keeps each test file on one worker, so its module fixtures run once; the slow
+# files go first (tests/conftest.py: SLOW_FIRST, which also says why each is slow).
+WORKERS ?= 2
+PYTEST  := $(BIN)/python -m pytest -n $(WORKERS) --dist loadfile
 
-.PHONY: run test lint bench clean setup
+.PHONY: run test test-fixtures-elsewhere lint bench clean setup
 
 setup: $(STAMP)
 
@@ -21,7 +26,19 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks examples
-	$(BIN)/python -m pytest -q
+	$(PYTEST)
+
+# The tests against stored numbers (`-m fixture`) once more, with the generated code changed:
+# numba compiling for a generic x86-64 (no AVX, no FMA) into an empty cache, and glibc's libm
+# without its FMA variants of sin, cos, exp. A comparison exact only on the machine that stored
+# the numbers fails here on that machine too (on this project's 2-core EPYC the libm change
+# moves the NDO-STDSMC chattering by 2.7e-4; docs/engine.md, "What is reproducible, and
+# where"). .ci/run runs it after `make test`. BLAS (OPENBLAS_*) is left as the machine sets it.
+test-fixtures-elsewhere: $(STAMP)
+	cache="$$(mktemp -d)" && trap 'rm -rf "$$cache"' EXIT && \
+	NUMBA_CPU_NAME=generic NUMBA_CACHE_DIR="$$cache" \
+	GLIBC_TUNABLES="$${GLIBC_TUNABLES:+$$GLIBC_TUNABLES:}glibc.cpu.hwcaps=-AVX2,-FMA" \
+	$(PYTEST) -m fixture -p no:cacheprovider
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks examples

@@ -1,9 +1,11 @@
-"""Shared fixtures: the default vehicle, its model, and scenario-file helpers."""
+"""Shared fixtures (the default vehicle, its model, scenario-file helpers), the order in which
+the test files run, and a progress line per test file."""
 
 from __future__ import annotations
 
 import os
 import textwrap
+import time
 from pathlib import Path
 
 import pytest
@@ -11,6 +13,35 @@ import pytest
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 from rovtrack.vehicle import VehicleModel, load_preset
+
+#: The files that take longest (seconds of one worker, warm numba cache, 2-core AMD EPYC,
+#: ``pytest --durations=0``); they run first so that under ``pytest -n 2 --dist loadfile``
+#: (``make test``) the two workers end together instead of one waiting for a late long file.
+#: Why each is slow and stays so (none re-simulates what a shared fixture could share):
+#: - test_tune_scheduler: real Optuna studies on a Dask LocalCluster and ones killed and
+#:   resumed in subprocesses; the oracle is "bit for bit the uninterrupted study".
+#: - test_report: a reproduction's figures and report (matplotlib, PNG and PDF), drawn once
+#:   per module from short runs; the plot/compare/report commands each draw their own.
+#: - test_tuning: tuning that must find a known optimum, and benchmark tables on held-out plants.
+#: - test_fuzz_scenarios: hypothesis over mutated scenario files (its example count is the
+#:   oracle's reach).
+#: - test_benchmark_ablation: a benchmark on a local Dask scheduler against one in-process.
+#: - test_allocation_redistributed, test_engines: full 160 s paper runs, engine against engine,
+#:   bit for bit (short runs would not reach the saturation and switching they test).
+#: - test_montecarlo, test_campaign_hardening, test_rundir: campaigns killed (SIGINT, SIGKILL)
+#:   in subprocesses and resumed.
+SLOW_FIRST = (
+    "test_tune_scheduler.py",
+    "test_report.py",
+    "test_tuning.py",
+    "test_fuzz_scenarios.py",
+    "test_benchmark_ablation.py",
+    "test_allocation_redistributed.py",
+    "test_montecarlo.py",
+    "test_engines.py",
+    "test_rundir.py",
+    "test_campaign_hardening.py",
+)
 
 
 @pytest.fixture(scope="session")
@@ -33,3 +64,106 @@ def write_scenario(tmp_path):
         return path
 
     return write
+
+
+def _file_of(nodeid: str) -> str:
+    return nodeid.split("::", 1)[0]
+
+
+def pytest_collection_modifyitems(config, items):
+    """The slow files first (in :data:`SLOW_FIRST`'s order), then the others as collected.
+
+    Every xdist worker collects, and they must agree on the order: this is a stable sort on
+    names only."""
+    rank = {name: i for i, name in enumerate(SLOW_FIRST)}
+    items.sort(key=lambda item: rank.get(Path(_file_of(item.nodeid)).name, len(SLOW_FIRST)))
+
+
+class FileProgress:
+    """One line when a test file starts and one when its last test is done, with the share of
+    the whole run done so far, instead of pytest's dots (which under xdist name no file):
+
+        tests/test_report.py: 31 tests ...
+        [ 12%] tests/test_report.py: 31 passed in 48.2 s
+
+    Failures and errors still print pytest's letter (F, E) at once, and the usual report at
+    the end.
+    Active at pytest's default verbosity in the process that reports (not in xdist workers);
+    ``-v`` gives pytest's line per test, ``-q`` its dots.
+    """
+
+    def __init__(self, reporter):
+        self.tr = reporter
+        reporter.showfspath = False  # the file's own lines name it
+        if hasattr(reporter, "_show_progress_info"):
+            reporter._show_progress_info = False  # and they say how far the run is
+        self.total: dict[str, int] = {}
+        self.done: dict[str, int] = {}
+        self.outcomes: dict[str, dict[str, int]] = {}
+        self.started: dict[str, float] = {}
+        self.finished = 0
+
+    def _set_items(self, nodeids):
+        if self.total:
+            return
+        for nodeid in nodeids:
+            name = _file_of(nodeid)
+            self.total[name] = self.total.get(name, 0) + 1
+
+    def pytest_collection_finish(self, session):
+        self._set_items(item.nodeid for item in session.items)
+
+    @pytest.hookimpl(optionalhook=True)
+    def pytest_xdist_node_collection_finished(self, node, ids):
+        self._set_items(ids)
+
+    def _line(self, text):
+        if getattr(self.tr, "_width_of_current_line", 0):  # after an F or E
+            self.tr.write_line("")
+        self.tr.write_line(text)
+
+    def pytest_runtest_logstart(self, nodeid, location):
+        name = _file_of(nodeid)
+        if name not in self.started:
+            self.started[name] = time.monotonic()
+            self._line(f"{name}: {self.total.get(name, '?')} tests ...")
+
+    @pytest.hookimpl(tryfirst=True)
+    def pytest_report_teststatus(self, report, config):
+        # counted, not drawn: the file's line says it
+        if hasattr(report, "wasxfail"):
+            return None
+        if report.when == "call" and report.passed:
+            return "passed", "", ""
+        if report.when in ("setup", "call") and report.skipped:
+            return "skipped", "", ""
+        return None
+
+    def pytest_runtest_logreport(self, report):
+        name = _file_of(report.nodeid)
+        counts = self.outcomes.setdefault(name, {})
+        if report.when == "call" or (report.when == "setup" and not report.passed):
+            outcome = "error" if report.when == "setup" and report.failed else report.outcome
+            if hasattr(report, "wasxfail"):
+                outcome = "xfailed" if report.skipped else "xpassed"
+            counts[outcome] = counts.get(outcome, 0) + 1
+        elif report.when == "teardown" and report.failed:
+            counts["error"] = counts.get("error", 0) + 1
+        if report.when != "teardown":
+            return
+        self.finished += 1
+        self.done[name] = self.done.get(name, 0) + 1
+        if self.done[name] == self.total.get(name):
+            seconds = time.monotonic() - self.started.get(name, time.monotonic())
+            summary = ", ".join(f"{n} {what}" for what, n in sorted(counts.items()))
+            all_tests = sum(self.total.values()) or 1
+            percent = 100 * self.finished // all_tests
+            self._line(f"[{percent:3d}%] {name}: {summary} in {seconds:.1f} s")
+
+
+@pytest.hookimpl(trylast=True)  # after the terminal reporter (and xdist) are configured
+def pytest_configure(config):
+    reporter = config.pluginmanager.get_plugin("terminalreporter")
+    worker = hasattr(config, "workerinput")
+    if reporter is not None and not worker and config.get_verbosity() == 0:
+        config.pluginmanager.register(FileProgress(reporter), "rovtrack-file-progress")

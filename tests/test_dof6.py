@@ -3,6 +3,12 @@
 The oracle below rebuilds uuv_simulator's RexROV from the raw numbers of its files
 (``tests/data/uuv_rexrov_ros.toml``, ROS body axes) with the axis conversion of docs/spec.md §8,
 and integrates Fossen's model with numpy matrices: it shares no code with rovtrack.
+
+The tests that use those stored numbers are marked ``fixture``. The numbers are inputs (uuv's
+source values), so nothing about them depends on the machine that wrote them; what this
+machine computes from them is compared with tolerances (1e-12 relative for the matrices, 1e-9
+for RK4 runs against the numpy oracle: numpy's matrix products and libm differ from the laws'
+loops in the last bits) that hold under every code generation .ci/run tries.
 """
 
 from __future__ import annotations
@@ -183,6 +189,7 @@ def open_loop(
 
 
 # -- tests ---------------------------------------------------------------------------------------
+@pytest.mark.fixture
 def test_rexrov_preset_is_uuv_simulators_vehicle():
     vehicle = load_preset("rexrov")
     model = VehicleModel6.from_params(vehicle.params)
@@ -194,15 +201,19 @@ def test_rexrov_preset_is_uuv_simulators_vehicle():
     np.testing.assert_allclose(model.r_b, p["r_b"], atol=1e-12)
 
 
+@pytest.mark.fixture
 def test_rexrov_thruster_matrix_is_uuv_tam_after_axis_conversion():
     config = ThrusterConfig.from_vehicle(load_preset("rexrov"))
     tam = np.array(DATA["tam"])
     np.testing.assert_allclose(config.matrix, T6 @ tam, atol=1e-12)
+    # exact: the preset's limit is the decimal number of uuv's file, parsed (correctly rounded
+    # on any machine), not a computed one
     assert np.all(config.upper == DATA["max_thrust"]) and np.all(
         config.lower == -DATA["max_thrust"]
     )
 
 
+@pytest.mark.fixture
 @pytest.mark.parametrize("run", [simulate, simulate_compiled], ids=["python", "compiled"])
 def test_open_loop_rexrov_equals_fossen_written_plainly(write_scenario, run):
     """A wrench applied open loop from a non-trivial state: every step as the oracle's."""
@@ -219,6 +230,7 @@ def test_open_loop_rexrov_equals_fossen_written_plainly(write_scenario, run):
     np.testing.assert_allclose(result.nu, nu, rtol=1e-9, atol=1e-9)
 
 
+@pytest.mark.fixture
 def test_free_decay_from_a_tilt_equals_the_oracle(write_scenario):
     eta0 = [0.0, 0.0, 10.0, 0.3, -0.2, 1.0]
     sc = open_loop(write_scenario, duration=20.0, eta=eta0)
@@ -230,6 +242,7 @@ def test_free_decay_from_a_tilt_equals_the_oracle(write_scenario):
     assert abs(result.eta[-1, 3]) < 0.1 * 0.3 and abs(result.eta[-1, 4]) < 0.1 * 0.2
 
 
+@pytest.mark.fixture
 def test_coriolis_is_skew_symmetric():
     model = VehicleModel6.from_params(load_preset("rexrov").params)
     rng = np.random.default_rng(3)
@@ -369,6 +382,7 @@ def test_builtin_6dof_scenarios_track_and_engines_agree(name):
     assert np.abs(compiled.eta[:, 3:5]).max() < 0.6
 
 
+@pytest.mark.fixture
 def test_vehicle_command_shows_the_numbers():
     runner = CliRunner()
     result = runner.invoke(app, ["vehicle", "rexrov", "--json"])
