@@ -6,10 +6,11 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 # pytest-xdist workers for `make test` (CI has 2 cores; `make test WORKERS=0` runs in one process).
-# --dist loadfile keeps each test file on one worker, so its module fixtures run once; the slow
-# files go first (tests/conftest.py: SLOW_FIRST, which also says why each is slow).
+# --dist loadfile keeps each test file on one worker, so its module fixtures run once; with
+# --no-loadscope-reorder the files are handed out in collection order, where tests/conftest.py
+# puts the slow files first (SLOW_FIRST, which also says why each is slow and stays).
 WORKERS ?= 2
-PYTEST  := $(BIN)/python -m pytest -n $(WORKERS) --dist loadfile
+PYTEST  := $(BIN)/python -m pytest -n $(WORKERS) --dist loadfile --no-loadscope-reorder
 
 .PHONY: run test test-fixtures-elsewhere lint bench clean setup
 

@@ -180,5 +180,7 @@ def test_a_benchmark_on_a_local_scheduler_gives_the_same_numbers(tmp_path):
         a = pd.read_csv(tmp_path / "here" / kind / "trials.csv")
         b = pd.read_csv(tmp_path / "dask" / kind / "trials.csv")
         pd.testing.assert_frame_equal(
-            a.filter(regex="^(number|value|params_)"), b.filter(regex="^(number|value|params_)")
+            a.filter(regex="^(number|value|params_)"),
+            b.filter(regex="^(number|value|params_)"),
+            check_exact=True,
         )

@@ -128,7 +128,7 @@ def test_a_flipped_bit_is_named_and_recomputed_on_resume(campaign):
         read_chunk(out, 1)
     done = run_campaign(plan_of(path), out, resume=True, engine="python")
     assert done.chunks_run == 1 and list(done.damaged) == [1]
-    pd.testing.assert_frame_equal(done.results, reference)
+    pd.testing.assert_frame_equal(done.results, reference, check_exact=True)
 
 
 @pytest.mark.parametrize("damage", ["no-sidecar", "bad-sidecar", "truncated-chunk"])
@@ -143,7 +143,7 @@ def test_chunks_that_cannot_be_verified_are_redone(campaign, damage):
         chunk_path(out, 0).write_bytes(data[: len(data) // 3])
     done = run_campaign(plan_of(path), out, resume=True, engine="python")
     assert list(done.damaged) == [0] and done.chunks_run == 1
-    pd.testing.assert_frame_equal(done.results, reference)
+    pd.testing.assert_frame_equal(done.results, reference, check_exact=True)
 
 
 def test_the_cli_names_the_recomputed_chunk(campaign):
@@ -170,7 +170,9 @@ def test_truncated_manifest(campaign):
     result = CliRunner().invoke(app, mc_args(path, out, "--resume"))
     assert result.exit_code == 0, result.output
     assert "rebuilt" in result.stdout
-    pd.testing.assert_frame_equal(pd.read_parquet(out / "results.parquet"), reference)
+    pd.testing.assert_frame_equal(
+        pd.read_parquet(out / "results.parquet"), reference, check_exact=True
+    )
     assert json.loads(manifest.read_text())["complete"] is True
 
 
@@ -257,5 +259,7 @@ def test_kill_9_then_resume_loses_no_row(tmp_path):
     assert len(done.results) == 80 and done.chunks_reused >= 3
     assert list(done.results["index"]) == [i for i in range(40) for _ in range(2)]
     fresh = run_campaign(replace(plan, runs=4), tmp_path / "fresh", engine="python").results
-    pd.testing.assert_frame_equal(done.results.iloc[:8].reset_index(drop=True), fresh)
+    pd.testing.assert_frame_equal(
+        done.results.iloc[:8].reset_index(drop=True), fresh, check_exact=True
+    )
     assert not list((out / "chunks").glob(".*tmp"))

@@ -163,7 +163,7 @@ def test_chunk_size_and_worker_count_do_not_change_the_table(plan, reference, tm
     for size, workers in ((1, 1), (7, 2), (100, None)):
         out = tmp_path / f"c{size}"
         got = run_campaign(with_chunk_size(plan, size), out, workers=workers).results
-        pd.testing.assert_frame_equal(got, reference)
+        pd.testing.assert_frame_equal(got, reference, check_exact=True)
 
 
 def test_interrupted_campaign_resumes_to_the_uninterrupted_table(plan, reference, tmp_path):
@@ -185,8 +185,10 @@ def test_interrupted_campaign_resumes_to_the_uninterrupted_table(plan, reference
     done = run_campaign(plan, out, resume=True)
     assert (done.chunks_reused, done.chunks_run) == (2, plan.n_chunks - 2)
     assert not done.results.duplicated(["index", "controller"]).any()
-    pd.testing.assert_frame_equal(done.results, reference)
-    pd.testing.assert_frame_equal(pd.read_parquet(out / "results.parquet"), reference)
+    pd.testing.assert_frame_equal(done.results, reference, check_exact=True)
+    pd.testing.assert_frame_equal(
+        pd.read_parquet(out / "results.parquet"), reference, check_exact=True
+    )
 
 
 def test_resume_refuses_a_campaign_with_other_parameters(plan, tmp_path):
@@ -250,12 +252,14 @@ def test_ctrl_c_keeps_finished_chunks_and_resume_completes(scenario_path, tmp_pa
         tmp_path / "fresh",
         engine="compiled",
     ).results
-    pd.testing.assert_frame_equal(done.results.iloc[:12].reset_index(drop=True), fresh)
+    pd.testing.assert_frame_equal(
+        done.results.iloc[:12].reset_index(drop=True), fresh, check_exact=True
+    )
 
 
 def test_a_dask_local_cluster_gives_the_local_table(plan, reference, tmp_path):
     got = run_campaign(plan, tmp_path / "dask", scheduler="local", workers=2).results
-    pd.testing.assert_frame_equal(got, reference)
+    pd.testing.assert_frame_equal(got, reference, check_exact=True)
 
 
 def test_a_running_scheduler_address_gives_the_local_table(plan, reference, tmp_path):
@@ -268,7 +272,7 @@ def test_a_running_scheduler_address_gives_the_local_table(plan, reference, tmp_
         address = cluster.scheduler_address
         assert address.startswith("tcp://127.0.0.1:")
         got = run_campaign(plan, tmp_path / "tcp", scheduler=address).results
-    pd.testing.assert_frame_equal(got, reference)
+    pd.testing.assert_frame_equal(got, reference, check_exact=True)
 
 
 # -- one row, alone ------------------------------------------------------------------------
@@ -288,7 +292,7 @@ def test_row_i_equals_rovtrack_run_with_mc_seed_and_index(scenario_path, referen
         assert len(row) == 1
         for key, value in want.items():
             if isinstance(value, float) and not np.isnan(value):
-                np.testing.assert_allclose(row.iloc[0][key], value, rtol=1e-9, atol=1e-12)
+                assert row.iloc[0][key] == value, key  # one machine: bit for bit
         info = json.loads((out / "run.json").read_text())["meta"]["montecarlo"]
         assert info["index"] == index and info["delta_Xud"] == row.iloc[0]["delta_Xud"]
 
