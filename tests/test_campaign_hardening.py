@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import time
+import tracemalloc
 from dataclasses import replace
 from pathlib import Path
 
@@ -194,7 +195,9 @@ def test_truncated_manifest_with_chunks_of_another_campaign(campaign):
         ("--scheduler", "tcp://host-without-port", ["--scheduler"]),
     ],
 )
-def test_bad_options_exit_2_and_leave_nothing(tmp_path, option, value, words):
+def test_bad_options_exit_2_and_leave_nothing(tmp_path, monkeypatch, option, value, words):
+    import rovtrack.montecarlo.campaign as campaign_module
+
     path = files(tmp_path)
     out = tmp_path / "mc"
     args = mc_args(path, out)
@@ -202,9 +205,13 @@ def test_bad_options_exit_2_and_leave_nothing(tmp_path, option, value, words):
         args[args.index(option) + 1] = value
     else:
         args += [option, value]
-    start = time.perf_counter()
-    one_line(CliRunner().invoke(app, args), *words)
-    assert time.perf_counter() - start < 20
+
+    def never(*_args, **_kwargs):
+        raise AssertionError("a refused campaign simulated a chunk")
+
+    with monkeypatch.context() as patch:  # refused before simulating anything (exit 2, not 1)
+        patch.setattr(campaign_module, "run_chunk", never)
+        one_line(CliRunner().invoke(app, args), *words)
     assert not out.exists()  # nothing that blocks a retry
     assert CliRunner().invoke(app, mc_args(path, out)).exit_code == 0
 
@@ -230,10 +237,16 @@ def test_an_unreachable_scheduler_leaves_no_manifest(tmp_path):
 def test_a_huge_campaign_is_refused_before_allocating(tmp_path):
     path = files(tmp_path)
     plan = replace(plan_of(path), runs=10**15)
-    start = time.perf_counter()
-    with pytest.raises(CampaignError, match="fewer --runs"):
-        run_campaign(plan, tmp_path / "mc")
-    assert time.perf_counter() - start < 5
+    # refused before allocating: the peak of what Python and numpy allocate stays small (was a
+    # wall-time bound, which a loaded machine can break; tests assert no timing)
+    tracemalloc.start()
+    try:
+        with pytest.raises(CampaignError, match="fewer --runs"):
+            run_campaign(plan, tmp_path / "mc")
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak < 32 * 2**20, peak
     assert not (tmp_path / "mc").exists()
 
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -131,14 +130,39 @@ def test_scenario_argument_unreadable(tmp_path):
     one_line_error(CliRunner().invoke(app, ["check", str(file)]), "permission denied")
 
 
+def _python_calls(fn) -> int:
+    """How many Python-level function calls ``fn()`` makes: a measure of work that, unlike
+    wall time, does not depend on the machine or its load."""
+    calls = 0
+
+    def count(frame, event, arg):
+        nonlocal calls
+        calls += event == "call"
+
+    sys.setprofile(count)
+    try:
+        fn()
+    finally:
+        sys.setprofile(None)
+    return calls
+
+
 def test_long_name_is_printed_in_linear_time(tmp_path):
-    name = "n" * 1_000_000
-    file = write(tmp_path, SHORT_B.replace('name = "scenario-b"', f'name = "{name}"'))
-    start = time.perf_counter()
-    result = CliRunner().invoke(app, ["check", str(file)])
-    assert result.exit_code == 0
-    assert time.perf_counter() - start < 10.0
-    assert result.stdout.count("\n") == 1  # one line, not wrapped
+    """A 1 MB name is printed on one line, and the Python work does not grow with its length
+    (wrapping or measuring it character by character in Python would double the calls)."""
+
+    def check(n: int):
+        name = "n" * n
+        file = write(tmp_path, SHORT_B.replace('name = "scenario-b"', f'name = "{name}"'))
+        result = CliRunner().invoke(app, ["check", str(file)])
+        assert result.exit_code == 0
+        assert result.stdout.count("\n") == 1  # one line, not wrapped
+        assert name in result.stdout
+
+    check(10)  # warm every cache first
+    short = _python_calls(lambda: check(500_000))
+    long = _python_calls(lambda: check(1_000_000))
+    assert long < 1.2 * short + 1000, (short, long)
 
 
 def test_check_reports_steps_and_memory(tmp_path):
