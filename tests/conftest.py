@@ -9,10 +9,30 @@ import time
 from pathlib import Path
 
 import pytest
+import typer.testing
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 from rovtrack.vehicle import VehicleModel, load_preset
+
+
+def _built_once(get_command):
+    """``typer.testing.CliRunner.invoke`` rebuilds the click command from the Typer app at
+    every call: 48 ms for rovtrack's app, half of the suite's CLI tests' time (24 of the 27 s
+    of test_fuzz_scenarios' 500 ``rovtrack check`` calls). The app's commands do not change
+    during a test run (all are registered when ``rovtrack.cli`` is imported), so each app's
+    command is built once; every invocation still gets its own click context."""
+    built = {}
+
+    def get(app):
+        if id(app) not in built or built[id(app)][0] is not app:
+            built[id(app)] = (app, get_command(app))
+        return built[id(app)][1]
+
+    return get
+
+
+typer.testing._get_command = _built_once(typer.testing._get_command)
 
 #: The files that take longest (seconds of one worker, warm numba cache, 2-core AMD EPYC,
 #: ``pytest --durations=0``); they run first so that under ``pytest -n 2 --dist loadfile``
@@ -134,9 +154,9 @@ class FileProgress:
         if hasattr(report, "wasxfail"):
             return None
         if report.when == "call" and report.passed:
-            return "passed", "", ""
+            return "passed", "", "PASSED"
         if report.when in ("setup", "call") and report.skipped:
-            return "skipped", "", ""
+            return "skipped", "", "SKIPPED"
         return None
 
     def pytest_runtest_logreport(self, report):
