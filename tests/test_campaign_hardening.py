@@ -259,8 +259,12 @@ def test_kill_9_then_resume_loses_no_row(tmp_path):
            "--controllers", "dsmc,stdsmc", "--out", str(out), "--chunk-size", "2",
            "--engine", "python"]  # fmt: skip
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 60
-    while len(list((out / "chunks").glob("*.sha256.json"))) < 3 and time.monotonic() < deadline:
+    deadline = time.monotonic() + 300  # a bound for a loaded machine, not a timing check
+    while (
+        len(list((out / "chunks").glob("*.sha256.json"))) < 3
+        and proc.poll() is None
+        and time.monotonic() < deadline
+    ):
         time.sleep(0.02)
     proc.send_signal(signal.SIGKILL)
     proc.wait()

@@ -230,11 +230,15 @@ def test_ctrl_c_keeps_finished_chunks_and_resume_completes(scenario_path, tmp_pa
         stderr=subprocess.PIPE,
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
-    deadline = time.monotonic() + 30
-    while len(list((out / "chunks").glob("*.parquet"))) < 2 and time.monotonic() < deadline:
+    deadline = time.monotonic() + 300  # a bound for a loaded machine, not a timing check
+    while (
+        len(list((out / "chunks").glob("*.parquet"))) < 2
+        and proc.poll() is None
+        and time.monotonic() < deadline
+    ):
         time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
-    _, stderr = proc.communicate(timeout=30)
+    _, stderr = proc.communicate(timeout=300)
     assert proc.returncode == 130, stderr.decode()
     assert b"--resume" in stderr
     kept = len(list((out / "chunks").glob("chunk-*.parquet")))

@@ -228,11 +228,11 @@ def test_ctrl_c_on_tune_is_exit_130_and_resume_finishes_the_trials_in_flight(sce
         except Exception:  # not created yet
             return 0
 
-    deadline = time.monotonic() + 120
-    while complete() < 4 and time.monotonic() < deadline:
+    deadline = time.monotonic() + 300  # a bound for a loaded machine, not a timing check
+    while complete() < 4 and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.2)
     proc.send_signal(signal.SIGINT)
-    _, stderr = proc.communicate(timeout=60)
+    _, stderr = proc.communicate(timeout=300)
     assert proc.returncode == 130, stderr.decode()
     lines = stderr.decode().strip().splitlines()
     assert lines[-1].startswith("rovtrack: error: interrupted") and "--resume" in lines[-1]
