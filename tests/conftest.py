@@ -103,8 +103,9 @@ class FileProgress:
     """One line when a test file starts and one when its last test is done, with the share of
     the whole run done so far, instead of pytest's dots (which under xdist name no file):
 
-        tests/test_report.py: 31 tests ...
-        [ 12%] tests/test_report.py: 31 passed in 48.2 s
+        tests/test_report.py: 18 tests ...
+               tests/test_report.py: 5 of 18 done ...
+        [ 12%] tests/test_report.py: 18 passed in 48.2 s
 
     Failures and errors still print pytest's letter (F, E) at once, and the usual report at
     the end.
@@ -121,6 +122,7 @@ class FileProgress:
         self.done: dict[str, int] = {}
         self.outcomes: dict[str, dict[str, int]] = {}
         self.started: dict[str, float] = {}
+        self.said: dict[str, float] = {}
         self.finished = 0
 
     def _set_items(self, nodeids):
@@ -145,7 +147,7 @@ class FileProgress:
     def pytest_runtest_logstart(self, nodeid, location):
         name = _file_of(nodeid)
         if name not in self.started:
-            self.started[name] = time.monotonic()
+            self.started[name] = self.said[name] = time.monotonic()
             self._line(f"{name}: {self.total.get(name, '?')} tests ...")
 
     @pytest.hookimpl(tryfirst=True)
@@ -173,12 +175,34 @@ class FileProgress:
             return
         self.finished += 1
         self.done[name] = self.done.get(name, 0) + 1
+        now = time.monotonic()
+        if self.done[name] < self.total.get(name, 0) and now - self.said.get(name, now) >= 20:
+            self.said[name] = now  # a long file says how far it is every 20 s or so
+            self._line(f"       {name}: {self.done[name]} of {self.total[name]} done ...")
         if self.done[name] == self.total.get(name):
-            seconds = time.monotonic() - self.started.get(name, time.monotonic())
+            seconds = now - self.started.get(name, now)
             summary = ", ".join(f"{n} {what}" for what, n in sorted(counts.items()))
             all_tests = sum(self.total.values()) or 1
             percent = 100 * self.finished // all_tests
             self._line(f"[{percent:3d}%] {name}: {summary} in {seconds:.1f} s")
+
+
+def _numba_cache_entries() -> int:
+    """How many of rovtrack's compiled laws numba's disk cache holds (0: a clean checkout)."""
+    import rovtrack
+
+    root = Path(os.environ.get("NUMBA_CACHE_DIR") or Path(rovtrack.__file__).parent)
+    return sum(1 for _ in root.rglob("*.nbi"))
+
+
+def pytest_report_header(config):
+    entries = _numba_cache_entries()
+    if entries:
+        return f"numba cache: {entries} compiled laws of rovtrack"
+    return (
+        "numba cache: empty -- the first test of each worker compiles the engine "
+        "(minutes of CPU; cached for the next run)"
+    )
 
 
 @pytest.hookimpl(trylast=True)  # after the terminal reporter (and xdist) are configured
