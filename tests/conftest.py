@@ -34,33 +34,44 @@ def _built_once(get_command):
 
 typer.testing._get_command = _built_once(typer.testing._get_command)
 
-#: The files that take longest (seconds of one worker, warm numba cache, 2-core AMD EPYC,
-#: ``pytest --durations=0``); they run first so that under ``pytest -n 2 --dist loadfile``
-#: (``make test``) the two workers end together instead of one waiting for a late long file.
-#: Why each is slow and stays so (none re-simulates what a shared fixture could share):
-#: - test_tune_scheduler: real Optuna studies on a Dask LocalCluster and ones killed and
-#:   resumed in subprocesses; the oracle is "bit for bit the uninterrupted study".
-#: - test_report: a reproduction's figures and report (matplotlib, PNG and PDF), drawn once
-#:   per module from short runs; the plot/compare/report commands each draw their own.
-#: - test_tuning: tuning that must find a known optimum, and benchmark tables on held-out plants.
-#: - test_fuzz_scenarios: hypothesis over mutated scenario files (its example count is the
-#:   oracle's reach).
-#: - test_benchmark_ablation: a benchmark on a local Dask scheduler against one in-process.
-#: - test_allocation_redistributed, test_engines: full 160 s paper runs, engine against engine,
-#:   bit for bit (short runs would not reach the saturation and switching they test).
-#: - test_montecarlo, test_campaign_hardening, test_rundir: campaigns killed (SIGINT, SIGKILL)
-#:   in subprocesses and resumed.
+#: The files that take longest, longest first (seconds of one xdist worker with a warm numba
+#: cache, 2-core AMD EPYC at load 3-4, ``pytest -n 2 --durations=0``); handed out first, so that
+#: under ``make test`` (``-n 2 --dist loadfile --no-loadscope-reorder``) the two workers end
+#: together instead of one waiting for a late long file. Why each is slow, and stays so (none
+#: re-simulates what a shared fixture could share):
+#: - test_tune_scheduler (~85-115 s): real Optuna studies (SQLite) on a Dask LocalCluster and
+#:   in this process, and studies killed in subprocesses and resumed; the oracle is "the same
+#:   trials, bit for bit, as the uninterrupted study", and CMA-ES needs 30 trials to pass its
+#:   first generation.
+#: - test_report (~85-110 s): a reproduction's figures and report (matplotlib, PNG and PDF;
+#:   embedding the fonts in the PDFs, fontTools, is most of it), drawn once per module from
+#:   short runs; `plot`, `compare` and `report` must each draw their own.
+#: - test_benchmark_ablation (~35-45 s), test_tuning (~33-37 s): tuned benchmarks on held-out
+#:   plants, one on a local Dask scheduler against one in-process; tuning that must find a
+#:   known optimum.
+#: - test_montecarlo (~20-40 s), test_campaign_hardening (~15-27 s), test_rundir (~10-16 s):
+#:   campaigns and runs killed (SIGINT, SIGKILL) in subprocesses and resumed or replaced.
+#: - test_fuzz_scenarios (~10 s): hypothesis over 500 mutated scenario files (its example
+#:   count is the oracle's reach).
+#: - test_realism (~9-25 s): `reproduce --realistic` and the paired realism study.
+#: - test_input_hardening (~9-17 s): the CLI in subprocesses (paths the system rejects, narrow
+#:   terminals).
+#: - test_engines, test_allocation_redistributed (~3-11 s): full 160 s paper runs, engine
+#:   against engine, bit for bit (short runs would not reach the saturation and switching
+#:   they test); with an empty numba cache these compile the engine first.
 SLOW_FIRST = (
     "test_tune_scheduler.py",
     "test_report.py",
-    "test_tuning.py",
-    "test_fuzz_scenarios.py",
     "test_benchmark_ablation.py",
-    "test_allocation_redistributed.py",
+    "test_tuning.py",
     "test_montecarlo.py",
-    "test_engines.py",
-    "test_rundir.py",
     "test_campaign_hardening.py",
+    "test_rundir.py",
+    "test_fuzz_scenarios.py",
+    "test_realism.py",
+    "test_input_hardening.py",
+    "test_engines.py",
+    "test_allocation_redistributed.py",
 )
 
 
