@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import time
+import tracemalloc
 from dataclasses import replace
 from pathlib import Path
 
@@ -128,7 +129,7 @@ def test_a_flipped_bit_is_named_and_recomputed_on_resume(campaign):
         read_chunk(out, 1)
     done = run_campaign(plan_of(path), out, resume=True, engine="python")
     assert done.chunks_run == 1 and list(done.damaged) == [1]
-    pd.testing.assert_frame_equal(done.results, reference)
+    pd.testing.assert_frame_equal(done.results, reference, check_exact=True)
 
 
 @pytest.mark.parametrize("damage", ["no-sidecar", "bad-sidecar", "truncated-chunk"])
@@ -143,7 +144,7 @@ def test_chunks_that_cannot_be_verified_are_redone(campaign, damage):
         chunk_path(out, 0).write_bytes(data[: len(data) // 3])
     done = run_campaign(plan_of(path), out, resume=True, engine="python")
     assert list(done.damaged) == [0] and done.chunks_run == 1
-    pd.testing.assert_frame_equal(done.results, reference)
+    pd.testing.assert_frame_equal(done.results, reference, check_exact=True)
 
 
 def test_the_cli_names_the_recomputed_chunk(campaign):
@@ -170,7 +171,9 @@ def test_truncated_manifest(campaign):
     result = CliRunner().invoke(app, mc_args(path, out, "--resume"))
     assert result.exit_code == 0, result.output
     assert "rebuilt" in result.stdout
-    pd.testing.assert_frame_equal(pd.read_parquet(out / "results.parquet"), reference)
+    pd.testing.assert_frame_equal(
+        pd.read_parquet(out / "results.parquet"), reference, check_exact=True
+    )
     assert json.loads(manifest.read_text())["complete"] is True
 
 
@@ -192,7 +195,9 @@ def test_truncated_manifest_with_chunks_of_another_campaign(campaign):
         ("--scheduler", "tcp://host-without-port", ["--scheduler"]),
     ],
 )
-def test_bad_options_exit_2_and_leave_nothing(tmp_path, option, value, words):
+def test_bad_options_exit_2_and_leave_nothing(tmp_path, monkeypatch, option, value, words):
+    import rovtrack.montecarlo.campaign as campaign_module
+
     path = files(tmp_path)
     out = tmp_path / "mc"
     args = mc_args(path, out)
@@ -200,9 +205,13 @@ def test_bad_options_exit_2_and_leave_nothing(tmp_path, option, value, words):
         args[args.index(option) + 1] = value
     else:
         args += [option, value]
-    start = time.perf_counter()
-    one_line(CliRunner().invoke(app, args), *words)
-    assert time.perf_counter() - start < 20
+
+    def never(*_args, **_kwargs):
+        raise AssertionError("a refused campaign simulated a chunk")
+
+    with monkeypatch.context() as patch:  # refused before simulating anything (exit 2, not 1)
+        patch.setattr(campaign_module, "run_chunk", never)
+        one_line(CliRunner().invoke(app, args), *words)
     assert not out.exists()  # nothing that blocks a retry
     assert CliRunner().invoke(app, mc_args(path, out)).exit_code == 0
 
@@ -228,10 +237,16 @@ def test_an_unreachable_scheduler_leaves_no_manifest(tmp_path):
 def test_a_huge_campaign_is_refused_before_allocating(tmp_path):
     path = files(tmp_path)
     plan = replace(plan_of(path), runs=10**15)
-    start = time.perf_counter()
-    with pytest.raises(CampaignError, match="fewer --runs"):
-        run_campaign(plan, tmp_path / "mc")
-    assert time.perf_counter() - start < 5
+    # refused before allocating: the peak of what Python and numpy allocate stays small (was a
+    # wall-time bound, which a loaded machine can break; tests assert no timing)
+    tracemalloc.start()
+    try:
+        with pytest.raises(CampaignError, match="fewer --runs"):
+            run_campaign(plan, tmp_path / "mc")
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak < 32 * 2**20, peak
     assert not (tmp_path / "mc").exists()
 
 
@@ -244,8 +259,12 @@ def test_kill_9_then_resume_loses_no_row(tmp_path):
            "--controllers", "dsmc,stdsmc", "--out", str(out), "--chunk-size", "2",
            "--engine", "python"]  # fmt: skip
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 60
-    while len(list((out / "chunks").glob("*.sha256.json"))) < 3 and time.monotonic() < deadline:
+    deadline = time.monotonic() + 300  # a bound for a loaded machine, not a timing check
+    while (
+        len(list((out / "chunks").glob("*.sha256.json"))) < 3
+        and proc.poll() is None
+        and time.monotonic() < deadline
+    ):
         time.sleep(0.02)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
@@ -257,5 +276,7 @@ def test_kill_9_then_resume_loses_no_row(tmp_path):
     assert len(done.results) == 80 and done.chunks_reused >= 3
     assert list(done.results["index"]) == [i for i in range(40) for _ in range(2)]
     fresh = run_campaign(replace(plan, runs=4), tmp_path / "fresh", engine="python").results
-    pd.testing.assert_frame_equal(done.results.iloc[:8].reset_index(drop=True), fresh)
+    pd.testing.assert_frame_equal(
+        done.results.iloc[:8].reset_index(drop=True), fresh, check_exact=True
+    )
     assert not list((out / "chunks").glob(".*tmp"))
