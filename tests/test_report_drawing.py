@@ -368,12 +368,3 @@ def test_plot_says_what_it_draws(tmp_path):
     assert res.exit_code == 0, res.output
     assert "drawing 5 figures" in res.output  # on stderr, before the wait
     assert len(list((tmp_path / "figs").glob("*.png"))) == 5
-
-
-def test_the_chattering_bars_are_the_metrics_total_variation():
-    from rovtrack.metrics import total_variation
-
-    result = _result()
-    fig = figures.chattering_figure([Trace("mine", result, "black")], "t")
-    bars = [p.get_height() for p in fig.axes[0].patches]
-    np.testing.assert_allclose(bars, total_variation(result.u) / 1000.0, rtol=1e-12)

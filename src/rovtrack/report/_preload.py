@@ -3,7 +3,8 @@
 Everything a worker needs is loaded here, and warmed by drawing and saving a tiny figure
 (fonts, the mathtext parser, the PDF backend): each worker is then forked ready, instead of
 paying this for itself. The fork server is a fresh interpreter that starts no thread, so
-forking it is safe. (No figure needs numba.)
+forking it is safe. (numba is not loaded: the one figure that needs it, chattering, is among
+the light ones that the command's own process draws.)
 """
 
 from __future__ import annotations

@@ -421,16 +421,6 @@ def windowed_tv_rate(result: SimResult, window: float) -> tuple[np.ndarray, np.n
     return np.arange(n_win) * window, sums / window
 
 
-def _total_variation(u: np.ndarray) -> np.ndarray:
-    """``TV_j = Σ_k |u_j[k+1] - u_j[k]|`` per thruster, N: the sum of
-    :func:`rovtrack.metrics.total_variation` (docs/spec.md §6) in numpy (equal to 1e-14; the
-    figure shows it to 0.1 kN), which spares a drawing process loading numba (0.7 s)."""
-    u = np.asarray(u, dtype=float)
-    if u.shape[0] < 2:
-        return np.zeros(u.shape[1])
-    return np.abs(np.diff(u, axis=0)).sum(axis=0)
-
-
 def window_tv(result: SimResult, start: float, end: float) -> np.ndarray:
     """Total variation per thruster over the samples with ``start <= t <= end``, N."""
     from ..metrics import total_variation
@@ -468,13 +458,15 @@ def chattering_figure(
     -------
     matplotlib.figure.Figure
     """
+    from ..metrics import total_variation  # loads numba: only where the figure needs it
+
     with style.context():
         fig = Figure(figsize=(13.0, 4.8), layout="constrained")
         ax_bar, ax_time = fig.subplots(1, 2, width_ratios=(1.15, 1.0))
         m = max(tr.result.u.shape[1] for tr in traces)
         width = 0.8 / len(traces)
         for i, tr in enumerate(traces):
-            tv = _total_variation(tr.result.u) / 1000.0
+            tv = total_variation(tr.result.u) / 1000.0
             x = np.arange(tv.size)
             ax_bar.bar(
                 x + (i - (len(traces) - 1) / 2) * width,
