@@ -101,7 +101,7 @@ def test_ctrl_c_during_a_cold_compile_exits_130_at_once_and_keeps_the_cache(tmp_
     )
     first = proc.stderr.readline()
     assert "compiling the engine (first run only)" in first
-    time.sleep(2.0)  # well inside the compile (it takes >10 s of CPU)
+    time.sleep(0.5)  # inside the compile (>10 s of CPU): its first, main-thread units or the kernel
     sent = time.monotonic()
     proc.send_signal(signal.SIGINT)
     rest = proc.stderr.read()

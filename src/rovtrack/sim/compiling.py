@@ -17,6 +17,7 @@ LLVM, where Python cannot deliver a ``KeyboardInterrupt``. Two tools here:
 
 from __future__ import annotations
 
+import signal
 import threading
 import time
 from collections.abc import Callable
@@ -80,8 +81,50 @@ class _Reporter:
 _REPORTER = _Reporter()
 
 
+class _MainThreadGuard:
+    """Hold Ctrl-C back while the *main* thread compiles, and deliver it when it is done.
+
+    A compile in the main thread (a small law called from Python, e.g. while packing a run)
+    cannot be interrupted safely: a ``KeyboardInterrupt`` raised in the callback LLVM makes
+    when it emits the machine code leaves numba's library without it, and the command dies
+    with a traceback. While such a compile runs, SIGINT only sets a flag; when the outermost
+    one ends (these take well under a second), the ``KeyboardInterrupt`` is raised there.
+    """
+
+    def __init__(self) -> None:
+        self.depth = 0
+        self.previous = None
+        self.pending = False
+
+    def _hold(self, signum, frame) -> None:
+        self.pending = True
+
+    def begin(self) -> None:
+        if threading.current_thread() is not threading.main_thread():
+            return
+        self.depth += 1
+        if self.depth == 1:
+            self.pending = False
+            if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+                self.previous = signal.signal(signal.SIGINT, self._hold)
+
+    def end(self) -> None:
+        if threading.current_thread() is not threading.main_thread() or self.depth == 0:
+            return
+        self.depth -= 1
+        if self.depth == 0 and self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+            self.previous = None
+            if self.pending:
+                self.pending = False
+                raise KeyboardInterrupt
+
+
+_GUARD = _MainThreadGuard()
+
+
 class _CompileListener(event.Listener):
-    """numba's ``numba:compile`` events of rovtrack's laws -> the reporter."""
+    """numba's ``numba:compile`` events of rovtrack's laws -> the reporter, the guard."""
 
     @staticmethod
     def _ours(ev: event.Event) -> bool:
@@ -91,11 +134,13 @@ class _CompileListener(event.Listener):
 
     def on_start(self, ev: event.Event) -> None:
         if self._ours(ev):
+            _GUARD.begin()
             _REPORTER.begin()
 
     def on_end(self, ev: event.Event) -> None:
         if self._ours(ev):
             _REPORTER.end()
+            _GUARD.end()
 
 
 event.register("numba:compile", _CompileListener())
