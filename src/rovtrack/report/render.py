@@ -35,7 +35,6 @@ from .workers import (  # noqa: F401  (figure_workers, WORKERS_ENV: part of this
     WORKERS_ENV,
     FigureFallbackWarning,
     _pool_context,
-    _worker_init,
     figure_workers,
 )
 
@@ -495,9 +494,7 @@ def _render_parallel(jobs, out_dir: Path, formats, n: int, finish) -> None:
     if helpers < 1:
         return
     try:
-        pool = ProcessPoolExecutor(
-            max_workers=helpers, mp_context=_pool_context(), initializer=_worker_init
-        )
+        pool = ProcessPoolExecutor(max_workers=helpers, mp_context=_pool_context())
     except (OSError, ValueError, ImportError, NotImplementedError) as exc:
         _fallback(exc)
         return

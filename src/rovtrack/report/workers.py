@@ -119,9 +119,3 @@ def start_workers_early() -> None:
             forkserver.ensure_running()
     except (OSError, ValueError, ImportError):  # render() will fall back and say so
         pass
-
-
-def _worker_init() -> None:
-    # one drawing per core: keep numpy's BLAS (if it threads) from oversubscribing
-    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(name, "1")
