@@ -36,9 +36,9 @@ typer.testing._get_command = _built_once(typer.testing._get_command)
 
 #: The files that take longest, longest first (seconds of one xdist worker with a warm numba
 #: cache, 2-core AMD EPYC at load 3-4, ``pytest -n 2 --durations=0``); handed out first, so that
-#: under ``make test`` (``-n 2 --dist loadfile --no-loadscope-reorder``) the two workers end
-#: together instead of one waiting for a late long file. Why each is slow, and stays so (none
-#: re-simulates what a shared fixture could share):
+#: under ``make test`` (``-n 2 --dist loadfile --no-loadscope-reorder``, xdist >= 3.8) the
+#: two workers end together instead of one waiting for a late long file. Why each is slow,
+#: and stays so (none re-simulates what a shared fixture could share):
 #: - test_tune_scheduler (~85-115 s): real Optuna studies (SQLite) on a Dask LocalCluster and
 #:   in this process, and studies killed in subprocesses and resumed; the oracle is "the same
 #:   trials, bit for bit, as the uninterrupted study", and CMA-ES needs 30 trials to pass its
