@@ -6,9 +6,12 @@ number, its relative difference to the fixture; ``--save F.npz`` also keeps this
 numbers and series, and ``--against F.npz`` compares with a file saved under another
 configuration (e.g. ``NUMBA_CPU_NAME=generic`` with an empty ``NUMBA_CACHE_DIR``)::
 
-    PYTHONPATH=src python tests/fixture_drift.py --save /tmp/host.npz
+    PYTHONPATH=src python tests/fixture_drift.py --save host.npz
     NUMBA_CPU_NAME=generic NUMBA_CACHE_DIR=$(mktemp -d) PYTHONPATH=src \\
-        python tests/fixture_drift.py --save /tmp/generic.npz --against /tmp/host.npz
+        python tests/fixture_drift.py --save generic.npz --against host.npz
+
+(``host.npz``, ``generic.npz``: any paths of yours; the commands above write them in the
+current directory.)
 
 The tolerance in ``tests/test_paper_mode_unchanged.py`` and docs/engine.md ("What is
 reproducible, and where") come from these numbers.

@@ -73,9 +73,13 @@ def _execute(packed, log_every: int, n_log: int, workers: int | None):
         with _POOL_LOCK:
             _compiling(kernel.run_batch, args, parallel)
     else:
-        for r in range(runs):
+        for r in range(runs):  # every run has the argument types of run 0: one check
             args = (packed, r, ws, log_every, series[r], final[r], launch)
-            reason[r], step[r] = _compiling(kernel.run_one, args, lambda a=args: kernel.run_one(*a))
+            if r == 0:
+                call = lambda a=args: kernel.run_one(*a)  # noqa: E731
+                reason[r], step[r] = _compiling(kernel.run_one, args, call)
+            else:
+                reason[r], step[r] = kernel.run_one(*args)
     return series, ws.acc, reason, step, final
 
 

@@ -9,7 +9,7 @@ before a user's first real run; it compiles nothing the cache already has.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from typing import NamedTuple
 
 #: Steps each warm-up run takes (the compiled code does not depend on the count).
@@ -58,15 +58,8 @@ def _warm(variant: Variant) -> None:
         run_loop(loop, variant.engine)
 
 
-def compile_engine(
-    variants: tuple[Variant, ...] = PAPER, on_variant: Callable[[Variant], None] | None = None
-) -> Iterator[Variant]:
-    """Compile (or load from the cache) the kernels ``variants`` need; yield each when done.
-
-    ``on_variant`` is called before each one starts (for a progress line).
-    """
+def compile_engine(variants: tuple[Variant, ...] = PAPER) -> Iterator[Variant]:
+    """Compile (or load from the cache) the kernels ``variants`` need; yield each when done."""
     for variant in variants:
-        if on_variant is not None:
-            on_variant(variant)
         _warm(variant)
         yield variant
