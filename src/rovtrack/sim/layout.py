@@ -97,13 +97,13 @@ SERIES_NAMES: tuple[str, ...] = (
 
 def series_columns(n: int, m: int) -> dict[str, slice]:
     """:func:`series_offsets` as ``name -> slice`` of a row."""
-    o = series_offsets(n, m)
+    o = series_offsets.py_func(n, m)  # the law's source, run as Python: nothing to compile
     return {name: slice(o[i], o[i + 1]) for i, name in enumerate(SERIES_NAMES)}
 
 
 def series_width(n: int, m: int) -> int:
     """Floats of one logged row."""
-    return series_offsets(n, m)[-1]
+    return series_offsets.py_func(n, m)[-1]
 
 
 class RunModel(NamedTuple):
@@ -258,7 +258,7 @@ def markers(packed: PackedBatch) -> Markers:
         or np.any(env[:, ENV_SENSORS + sensors.S_ON] != 0.0)
         or np.any(env[:, ENV_FAULTS + faults.F_COUNT] > 0.0)
         or any(
-            alloc[r, dynamics_offset(int(ints[r, I_THRUSTERS]), int(ints[r, I_DOF]))] != 0.0
+            alloc[r, dynamics_offset.py_func(int(ints[r, I_THRUSTERS]), int(ints[r, I_DOF]))] != 0.0
             for r in range(ints.shape[0])
         )
     )
