@@ -163,7 +163,9 @@ def main() -> None:
     if args.baseline is not None:
         baseline = args.baseline.resolve()
         # a baseline with 6-DoF plants and the ocean (rovtrack 0.2 and later) runs them too
-        base = measure(baseline, args.runs, six=(baseline / "src/rovtrack/currents.py").exists())
+        package = baseline / "src" / "rovtrack"
+        six = (package / "currents.py").exists() or (package / "ocean" / "currents.py").exists()
+        base = measure(baseline, args.runs, six=six)
         base["cli_s"] = cli_seconds(args.baseline.resolve())
     rows = [
         ("Python engine, scenario B, NDO-STDSMC", "python_us", "µs/step"),

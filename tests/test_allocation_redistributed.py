@@ -25,6 +25,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from rovtrack.actuators.thrusters import (
+    ALLOCATORS,
+    PseudoInverseClipAllocator,
+    RedistributedPseudoInverseAllocator,
+    ThrusterConfig,
+)
 from rovtrack.errors import ScenarioError
 from rovtrack.metrics import compute_metrics
 from rovtrack.scenario import load_scenario
@@ -32,12 +38,6 @@ from rovtrack.sim import simulate
 from rovtrack.sim.batch import run_batch
 from rovtrack.sim.engines import run_loop, simulate_compiled
 from rovtrack.sim.pack import UnsupportedComponent
-from rovtrack.thrusters import (
-    ALLOCATORS,
-    PseudoInverseClipAllocator,
-    RedistributedPseudoInverseAllocator,
-    ThrusterConfig,
-)
 from rovtrack.vehicle import load_preset
 
 force = st.lists(st.floats(-3e4, 3e4, allow_nan=False), min_size=4, max_size=4).map(np.array)

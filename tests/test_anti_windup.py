@@ -18,10 +18,10 @@ from rovtrack.control import build_controller
 from rovtrack.control.gains import TABLE2
 from rovtrack.control.registry import CONTROLLERS
 from rovtrack.control.sliding import ANTI_WINDUP_RTOL
-from rovtrack.disturbance import Constant
 from rovtrack.errors import ScenarioError
 from rovtrack.metrics import compute_metrics
 from rovtrack.montecarlo.sampling import perturbed_scenario, sample_run
+from rovtrack.ocean.disturbance import Constant
 from rovtrack.scenario import load_scenario
 from rovtrack.sim import simulate
 from rovtrack.sim.engines import batch_metrics, simulate_compiled

@@ -98,7 +98,7 @@ def test_time_series_files_hold_exactly_the_logged_values(write_scenario, tmp_pa
 
     from rovtrack.scenario import load_scenario
     from rovtrack.sim.engines import run_loop
-    from rovtrack.storage import write_timeseries
+    from rovtrack.store.storage import write_timeseries
 
     result = run_loop(load_scenario(write_scenario(SHORT)).build("ndo-stdsmc"))
     expected = result.to_frame()
@@ -112,7 +112,7 @@ def test_time_series_files_hold_exactly_the_logged_values(write_scenario, tmp_pa
         "import sys, pathlib\n"
         "from rovtrack.scenario import load_scenario\n"
         "from rovtrack.sim.engines import run_loop\n"
-        "from rovtrack.storage import write_timeseries\n"
+        "from rovtrack.store.storage import write_timeseries\n"
         f"r = run_loop(load_scenario({str(write_scenario(SHORT))!r}).build(), 'python')\n"
         f"write_timeseries(pathlib.Path({str(tmp_path / 'x.parquet')!r}), r)\n"
         "print('pandas' in sys.modules)"

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rovtrack.disturbance import CableTMS, Constant, Sinusoid, SumOfDisturbances
+from rovtrack.ocean.disturbance import CableTMS, Constant, Sinusoid, SumOfDisturbances
 
 position = st.tuples(
     st.floats(-30, 30), st.floats(-30, 30), st.floats(0, 30), st.floats(-7, 7)

@@ -22,13 +22,13 @@ import pytest
 from typer.testing import CliRunner
 
 from oracle import rk4_step
+from rovtrack.actuators.thrusters import ThrusterConfig
 from rovtrack.cli import app
 from rovtrack.errors import ScenarioError, SimulationDiverged
 from rovtrack.kinematics import euler_rate_matrix, rotation_matrix_zyx
 from rovtrack.scenario import load_scenario
 from rovtrack.sim import simulate
 from rovtrack.sim.engines import simulate_compiled
-from rovtrack.thrusters import ThrusterConfig
 from rovtrack.vehicle import (
     VehicleModel6,
     coriolis_times_nu,

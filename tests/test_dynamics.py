@@ -9,13 +9,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from oracle import rk4_step
+from rovtrack.actuators.thrusters import PseudoInverseClipAllocator, ThrusterConfig
 from rovtrack.control.openloop import OpenLoop
-from rovtrack.disturbance import CableTMS, Constant, Sinusoid, SumOfDisturbances
 from rovtrack.kinematics import kinematic_matrix
+from rovtrack.ocean.disturbance import CableTMS, Constant, Sinusoid, SumOfDisturbances
 from rovtrack.reference import Waypoints
 from rovtrack.sim import ClosedLoop
 from rovtrack.sim.engines import run_loop
-from rovtrack.thrusters import PseudoInverseClipAllocator, ThrusterConfig
 from rovtrack.vehicle import (
     HYDRODYNAMIC_COEFFICIENTS,
     VehicleModel,

@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 from rovtrack.control import STDSMC
-from rovtrack.disturbance import CableTMS, Constant, Sinusoid, SumOfDisturbances
 from rovtrack.errors import RovtrackError, SimulationDiverged
 from rovtrack.metrics import compute_metrics
+from rovtrack.ocean.disturbance import CableTMS, Constant, Sinusoid, SumOfDisturbances
 from rovtrack.reference import PaperA, Waypoints
 from rovtrack.scenario import load_scenario
 from rovtrack.sim import DivergenceLimits, simulate
@@ -193,7 +193,7 @@ def test_full_scenario_a_ndo_stdsmc(scenarios):
 
 def test_redistributed_allocation_and_anti_windup(scenarios):
     """Both options at once, under a saturating constant force, 20 s."""
-    from rovtrack.thrusters import RedistributedPseudoInverseAllocator
+    from rovtrack.actuators.thrusters import RedistributedPseudoInverseAllocator
 
     for kind in CONTROLLERS:
         loop = scenarios["scenario-b"].build(kind, anti_windup="conditional")
@@ -462,7 +462,7 @@ def test_other_thruster_count(scenarios):
     """Six thrusters and runs of odd lengths (1, 7, 1333 steps)."""
     from dataclasses import replace
 
-    from rovtrack.thrusters import PseudoInverseClipAllocator, ThrusterConfig
+    from rovtrack.actuators.thrusters import PseudoInverseClipAllocator, ThrusterConfig
 
     sc = scenarios["scenario-b"]
     vehicle = replace(sc.vehicle, thrusters=sc.vehicle.thrusters[:6])

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from rovtrack.actuators.thrusters import ThrusterConfig
 from rovtrack.errors import ScenarioError
 from rovtrack.scenario import load_scenario
 from rovtrack.sim import simulate
 from rovtrack.sim.engines import simulate_compiled
-from rovtrack.thrusters import ThrusterConfig
 
 OPEN = """
 name = "ocean"

@@ -19,7 +19,6 @@ from typer.testing import CliRunner
 
 from rovtrack.cli import app
 from rovtrack.control.registry import PAPER_CONTROLLERS
-from rovtrack.provenance import git_commit, rovtrack_version
 from rovtrack.report import plan_runs, style, write_run_figures
 from rovtrack.report.claims import FAILS, HOLDS, PARTLY, check_claims
 from rovtrack.report.figures import transitions
@@ -27,6 +26,7 @@ from rovtrack.report.runset import load_run
 from rovtrack.report.tables import fmt_number
 from rovtrack.runs import run_scenario, save_run
 from rovtrack.scenario import builtin_path, load_scenario
+from rovtrack.store.provenance import git_commit, rovtrack_version
 
 runner = CliRunner()
 

@@ -16,10 +16,10 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from rovtrack import rundir
 from rovtrack.cli import app
-from rovtrack.rundir import OutputError, StagedDirectory
 from rovtrack.scenario import builtin_path
+from rovtrack.store import rundir
+from rovtrack.store.rundir import OutputError, StagedDirectory
 
 SHORT = (
     builtin_path("scenario-b")

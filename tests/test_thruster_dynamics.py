@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from rovtrack.actuators.thrusters import ThrusterConfig
 from rovtrack.errors import ScenarioError
 from rovtrack.scenario import load_scenario
 from rovtrack.sim import simulate
 from rovtrack.sim.engines import simulate_compiled
-from rovtrack.thrusters import ThrusterConfig
 
 OPEN = """
 name = "thrusters"

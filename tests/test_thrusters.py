@@ -7,7 +7,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from rovtrack.thrusters import (
+from rovtrack.actuators.thrusters import (
     PseudoInverseClipAllocator,
     RedistributedPseudoInverseAllocator,
     ThrusterConfig,

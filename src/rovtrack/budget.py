@@ -158,7 +158,7 @@ def check_run_budget(scenario, available: int | None = None) -> RunBudget:
 
 def check_disk(directory: Path, needed: int, what: str) -> None:
     """:class:`OutputError` when the file system of ``directory`` has less than ``needed`` free."""
-    from .rundir import OutputError
+    from .store.rundir import OutputError
 
     probe = Path(directory)
     try:

@@ -35,7 +35,7 @@ from .montecarlo.sampling import build_run, sample_run
 from .paper import PAPER_SCENARIOS
 from .scenario import load_scenario
 from .sim.engines import run_batch
-from .storage import write_json
+from .store.storage import write_json
 from .vehicle.loader import load_vehicle
 
 #: Paper scenario label -> its realistic twin (built-in scenarios).

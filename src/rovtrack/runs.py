@@ -11,12 +11,12 @@ from .control.registry import PAPER_CONTROLLERS
 from .errors import SimulationDiverged
 from .metrics import compute_metrics, non_finite_metric
 from .paper import PAPER_SCENARIOS
-from .provenance import provenance
-from .rundir import OutputError, StagedDirectory, check_output_dir
 from .scenario import Scenario, load_scenario
 from .sim.engines import run_loop
 from .sim.result import SimResult
-from .storage import write_json, write_text, write_timeseries
+from .store.provenance import provenance
+from .store.rundir import OutputError, StagedDirectory, check_output_dir
+from .store.storage import write_json, write_text, write_timeseries
 from .vehicle.loader import load_vehicle
 
 
@@ -56,7 +56,7 @@ def prepare_run(scenario: Scenario, out_dir: Path) -> StagedDirectory:
     """Everything checked before a run of ``scenario`` into ``out_dir`` starts simulating.
 
     Raises :class:`~rovtrack.errors.ScenarioError` when the run cannot fit in memory
-    (:func:`rovtrack.budget.check_run_budget`) and :class:`~rovtrack.rundir.OutputError` when
+    (:func:`rovtrack.budget.check_run_budget`) and :class:`~rovtrack.store.rundir.OutputError` when
     ``out_dir`` cannot be a run directory. Returns the (not yet entered) staging directory to
     pass to :func:`save_run`; use it as ``with prepare_run(sc, out) as stage: ...``.
     """
@@ -93,14 +93,14 @@ def save_run(
     timeseries_format: str = "parquet",
     stage: StagedDirectory | None = None,
 ) -> Path:
-    """Write the run directory ``out_dir`` as a whole (:mod:`rovtrack.rundir`).
+    """Write the run directory ``out_dir`` as a whole (:mod:`rovtrack.store.rundir`).
 
     The files (:func:`write_run_files`) go to a hidden sibling that then replaces ``out_dir`` in
     one rename: ``out_dir`` holds one complete run, the previous one or the new one, never a mix.
 
     Parameters
     ----------
-    stage : an entered :class:`~rovtrack.rundir.StagedDirectory` for ``out_dir`` (from
+    stage : an entered :class:`~rovtrack.store.rundir.StagedDirectory` for ``out_dir`` (from
         :func:`prepare_run`, entered before simulating); default a new one.
     """
     if stage is not None:

@@ -18,9 +18,9 @@ from typing import Any
 import pandas as pd
 
 from ..errors import RovtrackError
-from ..provenance import provenance
 from ..scheduler import check_scheduler as _check_scheduler
 from ..scheduler import dask_session
+from ..store.provenance import provenance
 from .plan import CampaignPlan, identity_hash, run_chunk
 from .table import (
     CampaignError,

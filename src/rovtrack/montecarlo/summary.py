@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from ..sim.result import AXES
-from ..storage import _atomic, write_text
+from ..store.storage import _atomic, write_text
 
 PERCENTILES = (5, 50, 95)
 #: The controller whose robustness the summary asks about, and its rivals.

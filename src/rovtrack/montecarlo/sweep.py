@@ -32,7 +32,7 @@ from ..scenario import Scenario, load_scenario
 from ..scenario.build import resolve_scenario_path
 from ..scenario.schema import MAX_SEED, _gain
 from ..sim.result import AXES
-from ..storage import write_text
+from ..store.storage import write_text
 from ..validation import StrictModel, read_toml, validate
 from .plan import DEFAULT_CHUNK_SIZE, CampaignPlan, Case
 from .summary import mean_rmse

@@ -29,7 +29,7 @@ import pandas as pd
 
 from ..errors import RovtrackError
 from ..sim.result import AXES
-from ..storage import _atomic, write_json
+from ..store.storage import _atomic, write_json
 
 MANIFEST = "campaign.json"
 CHUNKS = "chunks"

@@ -13,7 +13,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from ..storage import RunDirectoryError, write_text
+from ..store.storage import RunDirectoryError, write_text
 from . import html as H
 from .render import FigureFile
 from .tables import fmt_number

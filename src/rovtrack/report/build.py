@@ -16,9 +16,9 @@ from pathlib import Path
 from typing import Any
 
 from ..paper import DIFFERENCES, PAPER_MEAN, PAPER_RMSE, PAPER_SCENARIOS
-from ..provenance import provenance
 from ..sim.result import AXES
-from ..storage import RunDirectoryError, write_text
+from ..store.provenance import provenance
+from ..store.storage import RunDirectoryError, write_text
 from . import html as H
 from .claims import Claim, check_claims
 from .plans import PAPER_TABLES, run_figure_jobs, scenario_figure_jobs, slug

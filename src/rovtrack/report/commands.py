@@ -15,7 +15,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from ..errors import RovtrackError, one_line
-from ..storage import RunDirectoryError
+from ..store.storage import RunDirectoryError
 
 EXIT_BAD_INPUT = 2
 

@@ -124,7 +124,7 @@ def realistic_figure_jobs(directory: Path) -> list[FigureJob]:
     truth (``realism-navigation``, when ``directory/runs/B/ndo-stdsmc`` has sensors), and the
     Monte Carlo study's scores (``realism``, when ``directory/realism.json`` exists).
     """
-    from ..storage import RunDirectoryError
+    from ..store.storage import RunDirectoryError
     from .runset import load_run
 
     directory = Path(directory)

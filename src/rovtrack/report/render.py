@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..provenance import rovtrack_version
+from ..store.provenance import rovtrack_version
 from . import style
 from .workers import (  # noqa: F401  (figure_workers, WORKERS_ENV: part of this module's API)
     VECTOR_FORMATS,

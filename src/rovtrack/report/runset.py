@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ..sim.result import SimResult
-from ..storage import RunDirectoryError, read_metrics, read_run
+from ..store.storage import RunDirectoryError, read_metrics, read_run
 from . import style
 from .figures import Trace
 

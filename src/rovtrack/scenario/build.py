@@ -11,11 +11,11 @@ from typing import Any
 
 import numpy as np
 
+from ..actuators.thrusters import ALLOCATORS, Allocator, ThrusterConfig
 from ..control.registry import build_controller
-from ..disturbance import SumOfDisturbances
 from ..errors import ScenarioError
+from ..ocean.disturbance import SumOfDisturbances
 from ..sim.loop import ClosedLoop
-from ..thrusters import ALLOCATORS, Allocator, ThrusterConfig
 from ..validation import read_toml
 from ..vehicle.loader import check_physical, check_physical_6dof, load_preset, load_vehicle_file
 from ..vehicle.model import VehicleModel, build_model
@@ -197,8 +197,8 @@ class Scenario:
 
     @cached_property
     def current(self):
-        """The ``[current]`` (a :class:`rovtrack.currents.CurrentModel`), or None (still water)."""
-        from ..currents import CurrentModel, current_vector
+        """The ``[current]`` (an :class:`~rovtrack.ocean.currents.CurrentModel`), or None."""
+        from ..ocean.currents import CurrentModel, current_vector
 
         c = self.spec.current
         if c is None:
@@ -210,8 +210,8 @@ class Scenario:
 
     @cached_property
     def sensors(self):
-        """The ``[sensors]`` (a :class:`rovtrack.sensors.SensorSuite`), or None (exact state)."""
-        from ..sensors import Sensor, SensorError, SensorSuite
+        """The ``[sensors]`` (a :class:`~rovtrack.ocean.sensors.SensorSuite`), or None."""
+        from ..ocean.sensors import Sensor, SensorError, SensorSuite
 
         section = self.spec.sensors
         if section is None:
@@ -234,8 +234,8 @@ class Scenario:
 
     @cached_property
     def faults(self):
-        """The ``[[fault]]`` s (a :class:`rovtrack.faults.ThrusterFaults`), or None."""
-        from ..faults import Fault, ThrusterFaults
+        """The ``[[fault]]`` s (a :class:`rovtrack.ocean.faults.ThrusterFaults`), or None."""
+        from ..ocean.faults import Fault, ThrusterFaults
 
         entries = self.spec.fault
         if not entries:
@@ -284,7 +284,7 @@ class Scenario:
     @cached_property
     def actuators(self):
         """The ``[actuators]`` thruster dynamics, or None (instantaneous thrusters)."""
-        from ..thrusters import ThrustCurve, ThrusterDynamics
+        from ..actuators.thrusters import ThrustCurve, ThrusterDynamics
 
         section = self.spec.actuators
         if section is None:

@@ -4,7 +4,7 @@ and their Monte Carlo randomization (``[uncertainty.current]``, ``[uncertainty.s
 paper mode (still water, the true state measured, healthy thrusters).
 
 Units: SI; angles in keys ending ``_deg`` are degrees. The laws are in
-:mod:`rovtrack.currents`, :mod:`rovtrack.sensors` and :mod:`rovtrack.faults`.
+:mod:`rovtrack.ocean.currents`, :mod:`rovtrack.ocean.sensors` and :mod:`rovtrack.ocean.faults`.
 """
 
 from __future__ import annotations
@@ -46,7 +46,7 @@ PerComponent = Annotated[Any, AfterValidator(_one_or_list)]
 
 
 class CurrentSection(StrictModel):
-    """``[current]``: the water's velocity, inertial NED (``rovtrack.currents``).
+    """``[current]``: the water's velocity, inertial NED (``rovtrack.ocean.currents``).
 
     ``kind = "constant"`` or ``"gauss-markov"`` (mean-reverting). ``speed`` (m/s) flows towards
     ``direction_deg`` (clockwise from north: 90 is towards east), ``vertical_deg`` below the
@@ -86,7 +86,7 @@ SENSOR_PRESETS: dict[str, dict[str, dict[str, float]]] = {
 
 
 class SensorChannel(StrictModel):
-    """``[sensors.CHANNEL]``: one channel's sensor (``rovtrack.sensors``).
+    """``[sensors.CHANNEL]``: one channel's sensor (``rovtrack.ocean.sensors``).
 
     ``preset`` (a grade of :data:`SENSOR_PRESETS`) then overrides: ``sigma`` (noise standard
     deviation) and ``bias``, one number or one per component, in the channel's unit (m, rad,

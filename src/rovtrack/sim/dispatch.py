@@ -9,8 +9,9 @@ another kind's law.
 from __future__ import annotations
 
 from .._jit import law
+from ..actuators.thrusters import PINV_CLIP_TAG, REDISTRIBUTED_TAG, pinv_clip, redistributed
 from ..control import openloop, pid, sliding
-from ..disturbance import (
+from ..ocean.disturbance import (
     BODY_FRAME,
     CABLE_TAG,
     CONSTANT_TAG,
@@ -21,7 +22,6 @@ from ..disturbance import (
     inertial_to_body,
     sinusoid,
 )
-from ..thrusters import PINV_CLIP_TAG, REDISTRIBUTED_TAG, pinv_clip, redistributed
 from ..vehicle import dof4, dof6
 
 MODE_CONTROLLED, MODE_WRENCH, MODE_THRUST = (

@@ -18,9 +18,9 @@ from typing import Any
 
 import numpy as np
 
-from ..disturbance import MEMO_SIZE
 from ..errors import RovtrackError, SimulationDiverged
 from ..metrics import compute_metrics, finish, non_finite_metric
+from ..ocean.disturbance import MEMO_SIZE
 from .compiling import interruptible
 from .layout import I_DOF, I_STEPS, I_THRUSTERS, OK, markers, series_width, workspace
 from .loop import ClosedLoop, result_from_series, simulate

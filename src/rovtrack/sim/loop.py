@@ -13,12 +13,12 @@ from typing import Any
 
 import numpy as np
 
+from ..actuators.thrusters import Allocator
 from ..control.base import Controller
-from ..disturbance import MEMO_SIZE, Disturbance
 from ..errors import SimulationDiverged
 from ..kinematics import PITCH_SINGULARITY_MARGIN
+from ..ocean.disturbance import MEMO_SIZE, Disturbance
 from ..reference import Trajectory
-from ..thrusters import Allocator
 from ..vehicle.model import VehicleModel
 from . import dispatch
 from .layout import (
@@ -118,13 +118,13 @@ class ClosedLoop:
     steps: int
     limits: DivergenceLimits = field(default_factory=DivergenceLimits)
     meta: dict[str, Any] = field(default_factory=dict)
-    #: Thruster dynamics (``rovtrack.thrusters.ThrusterDynamics``); None: instantaneous.
+    #: Thruster dynamics (``rovtrack.actuators.thrusters.ThrusterDynamics``); None: instantaneous.
     actuators: Any = None
-    #: The ocean current (``rovtrack.currents.CurrentModel``); None: still water.
+    #: The ocean current (``rovtrack.ocean.currents.CurrentModel``); None: still water.
     current: Any = None
-    #: Navigation sensors (``rovtrack.sensors.SensorSuite``); None: the true state is measured.
+    #: Navigation sensors (``rovtrack.ocean.sensors.SensorSuite``); None: the true state.
     sensors: Any = None
-    #: Thruster faults (``rovtrack.faults.ThrusterFaults``); None: healthy thrusters.
+    #: Thruster faults (``rovtrack.ocean.faults.ThrusterFaults``); None: healthy thrusters.
     faults: Any = None
     #: Seed of the run's random stream (Gauss-Markov current, sensor noise), >= 0.
     noise_seed: int = 0

@@ -14,9 +14,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .. import currents, sensors
-from ..disturbance import BLOCK_SIZE, BODY_FRAME, INERTIAL_FRAME, SumOfDisturbances
 from ..errors import RovtrackError
+from ..ocean import currents, sensors
+from ..ocean.disturbance import BLOCK_SIZE, BODY_FRAME, INERTIAL_FRAME, SumOfDisturbances
 from ..reference import sample
 from .layout import (
     ENV_CURRENT,
@@ -95,7 +95,7 @@ def _check_allocator(allocator) -> None:
     if component_tag(allocator) < 0:
         raise UnsupportedComponent(
             f"allocator {type(allocator).__qualname__} is not a built-in kind; use the kinds "
-            "of rovtrack.thrusters.ALLOCATORS"
+            "of rovtrack.actuators.thrusters.ALLOCATORS"
         )
 
 
@@ -291,7 +291,7 @@ def _aware_allocator(allocator, fault_set, step: int, dt: float):
     """The run's allocator kind on the ``B_T`` an aware allocation uses from ``step`` on."""
     from dataclasses import replace
 
-    from ..thrusters import pack_block
+    from ..actuators.thrusters import pack_block
 
     matrix, _ = fault_set.matrix_at(allocator.config.matrix, step, dt)
     aware = type(allocator)(replace(allocator.config, matrix=matrix))

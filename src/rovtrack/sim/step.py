@@ -43,11 +43,11 @@ import math
 
 import numpy as np
 
-from .. import currents, faults, sensors
 from .._jit import law
+from ..actuators.thrusters import apply, dynamics_offset, respond, saturate_and_apply
 from ..kinematics import PITCH_SINGULARITY_MARGIN, wrap
 from ..metrics import accumulate
-from ..thrusters import apply, dynamics_offset, respond, saturate_and_apply
+from ..ocean import currents, faults, sensors
 from ..vehicle import dof4
 from . import dispatch
 from .layout import (

@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 
 from ..scheduler import check_scheduler, dask_session
-from ..storage import write_json, write_text
+from ..store.storage import write_json, write_text
 from .ablation import HELDOUT_CSV, ablation, ablation_figure, ablation_markdown, heldout_rows
 from .outputs import write_outputs
 from .study import (

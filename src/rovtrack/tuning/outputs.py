@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ..storage import write_json, write_text
+from ..store.storage import write_json, write_text
 from .study import Evaluator, TuningPlan, TuningResult, starting_gains
 
 AXES = ("x", "y", "z", "psi")

@@ -102,7 +102,8 @@ def derivative_in_current(
     with ``M_RB = diag(m, m, m, Iz)`` (``M - A``) and ``M_A = A`` (the block's ``ADDED``):
     ``C_RB(nu) nu = [-m v r, m u r, 0, 0]``,
     ``C_A(nu_r) nu_r = [-A22 v_r r, A11 u_r r, 0, (A22 - A11) u_r v_r]``. ``eta_dot = J(psi) nu``
-    (``nu`` is over ground). ``nu_c``, ``nu_c_dot`` from :func:`rovtrack.currents.body_current`.
+    (``nu`` is over ground). ``nu_c``, ``nu_c_dot`` from
+    :func:`rovtrack.ocean.currents.body_current`.
     """
     pose_rate(att, nu, eta_dot, s)
     a11, a22 = p[ADDED], p[ADDED + 1]

@@ -19,8 +19,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ._jit import law
-from .vehicle.params import Vehicle
+from .._jit import law
+from ..vehicle.params import Vehicle
 
 PINV_CLIP_TAG, REDISTRIBUTED_TAG = 0, 1
 

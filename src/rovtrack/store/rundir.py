@@ -32,7 +32,7 @@ import sys
 import time
 from pathlib import Path
 
-from .errors import ScenarioError
+from ..errors import ScenarioError
 
 try:  # POSIX; without it (Windows) liveness falls back to the pid in the name
     import fcntl
@@ -44,7 +44,7 @@ RUN_FILES = ("metrics.json", "run.json", "scenario.toml", "timeseries.parquet", 
 #: What else may be in a run directory that a new run replaces (``rovtrack plot``'s default).
 REPLACEABLE = (*RUN_FILES, "figures")
 #: Hidden temporaries: ours (``.NAME.tmp-PID-HEX``, ``.NAME.old-PID-HEX``) and the per-file
-#: temporaries of :func:`rovtrack.storage._atomic` (``.FILE.XXXX.tmp``).
+#: temporaries of :func:`rovtrack.store.storage._atomic` (``.FILE.XXXX.tmp``).
 _STAGE_RE = re.compile(r"^\..+\.(?:tmp|old)-(\d+)-[0-9a-f]{8}$")
 _FILE_TMP_RE = re.compile(r"^\..+\.tmp$")
 #: A leftover whose pid is alive (reused) but whose lock is free is removed after this long, s.
@@ -213,7 +213,7 @@ class StagedDirectory:
 
     # -- setup ----------------------------------------------------------------------------
     def __enter__(self) -> StagedDirectory:
-        from .budget import check_disk
+        from ..budget import check_disk
 
         check_output_dir(self.target)
         parent = self.target.parent

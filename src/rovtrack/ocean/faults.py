@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._jit import law
+from .._jit import law
 
 DEAD, STUCK, EFFICIENCY = 1, 2, 3
 #: ``[[fault]] kind`` -> law tag.

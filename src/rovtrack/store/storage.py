@@ -17,8 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import RovtrackError
-from .sim.result import SimResult
+from ..errors import RovtrackError
+from ..sim.result import SimResult
 
 TIMESERIES_FORMATS = ("parquet", "csv")
 

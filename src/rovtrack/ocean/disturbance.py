@@ -18,9 +18,9 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ._jit import law
-from .kinematics import transpose_rotate
-from .vehicle import dof4, dof6
+from .._jit import law
+from ..kinematics import transpose_rotate
+from ..vehicle import dof4, dof6
 
 #: Order of the 7 polynomial coefficients of one cable force component:
 #: ``f = c0 + cX X + cY Y + cZ Z + cXX X^2 + cYY Y^2 + cZZ Z^2``.
@@ -149,7 +149,7 @@ class _Shell:
         raise NotImplementedError
 
     def __call__(self, t: float, eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
-        from .sim.dispatch import disturbance as evaluate  # the engines' own dispatch
+        from ..sim.dispatch import disturbance as evaluate  # the engines' own dispatch
 
         eta = np.asarray(eta, dtype=float)
         if eta.shape not in ((4,), (6,)):

@@ -40,8 +40,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._jit import law, standard_normal
-from .vehicle import dof4, dof6
+from .._jit import law, standard_normal
+from ..vehicle import dof4, dof6
 
 S_ON, S_FILTER, S_SIGMA, S_BIAS, S_PERIOD, S_DELAY, S_GAIN = 0, 1, 2, 14, 26, 38, 50
 SLOTS = 12

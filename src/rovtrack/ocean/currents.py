@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._jit import law, standard_normal
+from .._jit import law, standard_normal
 
 NONE_TAG, CONSTANT_TAG, GAUSS_MARKOV_TAG = 0, 1, 2
 C_KIND, C_MEAN, C_SIGMA, C_TIME = 0, 1, 4, 7
