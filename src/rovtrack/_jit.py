@@ -31,6 +31,7 @@ from numba import njit
 #: Modules (relative to the package) that define laws; their sources key the disk cache.
 LAW_MODULES: tuple[str, ...] = (
     "_jit.py",
+    "_shapes.py",
     "kinematics.py",
     "vehicle/dof4.py",
     "vehicle/dof6.py",
@@ -48,6 +49,9 @@ LAW_MODULES: tuple[str, ...] = (
     "control/windup.py",
     "sim/layout.py",
     "sim/dispatch.py",
+    "sim/axes.py",
+    "sim/integrate.py",
+    "sim/record.py",
     "sim/step.py",
     "sim/kernel.py",
 )

@@ -16,11 +16,15 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import law
+from .._shapes import Block
 
 OPEN_LOOP_TAG = 3
 #: What a controller's command holds (shared with :mod:`rovtrack.sim.dispatch`).
 MODE_CONTROLLED, MODE_WRENCH, MODE_THRUST = 0, 1, 2
-P_MODE, P_COUNT, P_VALUES = 0, 1, 2
+#: Packed parameters: the mode, the number of values, then the values (``count`` floats: the
+#: block's variable tail, declared with size 0).
+PARAMETERS = Block("P_", ("mode", 1), ("count", 1), ("values", 0))
+P_MODE, P_COUNT, P_VALUES = PARAMETERS.offsets
 
 
 @law
@@ -54,7 +58,9 @@ class OpenLoop:
             raise ValueError("open-loop tau/u must be a non-empty list of finite numbers")
         self.mode = MODE_WRENCH if u is None else MODE_THRUST
         self.values = values
-        self.params = np.concatenate([[float(self.mode), float(values.size)], values])
+        self.params = np.concatenate(
+            [PARAMETERS.pack(mode=self.mode, count=values.size, values=()), values]
+        )
         self.direct_thrust = values.copy() if self.mode == MODE_THRUST else None
 
     @property

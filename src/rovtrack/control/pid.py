@@ -24,7 +24,8 @@ Anti-windup: conditional integration (``control/windup.py``, the sliding modes' 
 an axis whose applied force differs from the commanded one holds its integral; ``anti_windup =
 "none"`` integrates always. The integral is stepped by forward Euler after it is used.
 
-Packed parameters: the nominal model (16), ``Kp``, ``Ki``, ``Kd``, the observer's ``K`` (4 each),
+Packed parameters (:data:`PARAMETERS`): the nominal model, ``Kp``, ``Ki``, ``Kd``, the
+observer's ``K`` (4 each),
 the anti-windup flag. State: ``∫e``, the observer's ``S``, the last error, command and estimate.
 """
 
@@ -36,6 +37,7 @@ from typing import ClassVar
 import numpy as np
 
 from .._jit import law
+from .._shapes import Block
 from ..kinematics import wrap
 from ..vehicle import dof4
 from ..vehicle.model import VehicleModel
@@ -47,10 +49,22 @@ DEFAULT_BANDWIDTH = 0.5  # rad/s
 DEFAULT_DAMPING = 1.0
 ANTI_WINDUP = ("conditional", "none")
 
-P_MODEL, P_KP, P_KI, P_KD, P_KOBS, P_ANTI_WINDUP = 0, 16, 20, 24, 28, 32
-PARAMS = 33
-Z_INT, Z_OBS, Z_E, Z_TAU_C, Z_EST = 0, 4, 8, 12, 16
-STATE = 20
+#: Packed parameters: the nominal model, the gains (4 each), the anti-windup flag.
+PARAMETERS = Block(
+    "P_",
+    ("model", dof4.SIZE),
+    ("kp", 4),
+    ("ki", 4),
+    ("kd", 4),
+    ("kobs", 4),
+    ("anti_windup", 1),
+)
+P_MODEL, P_KP, P_KI, P_KD, P_KOBS, P_ANTI_WINDUP = PARAMETERS.offsets
+PARAMS = PARAMETERS.size
+#: State: the integral, the observer's S, the last error, command and estimate.
+STATE_BLOCK = Block("Z_", ("int", 4), ("obs", 4), ("e", 4), ("tau_c", 4), ("est", 4))
+Z_INT, Z_OBS, Z_E, Z_TAU_C, Z_EST = STATE_BLOCK.offsets
+STATE = STATE_BLOCK.size
 SCRATCH = 8
 
 
@@ -193,8 +207,13 @@ class PID(CompiledController):
         self.anti_windup = anti_windup
         self.sample_time = float(sample_time)
         g = self.gains
-        self.params = np.concatenate(
-            [model.pack(), g["kp"], g["ki"], g["kd"], g["K"], [float(anti_windup != "none")]]
+        self.params = PARAMETERS.pack(
+            model=model.pack(),
+            kp=g["kp"],
+            ki=g["ki"],
+            kd=g["kd"],
+            kobs=g["K"],
+            anti_windup=float(anti_windup != "none"),
         )
         self.state = np.zeros(STATE)
         self.reset(np.zeros(4), np.zeros(4))

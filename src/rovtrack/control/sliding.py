@@ -35,7 +35,7 @@ from typing import ClassVar
 import numpy as np
 
 from .._jit import law
-from .._shapes import vector
+from .._shapes import Block, vector
 from ..kinematics import sign, signed_sqrt, wrap
 from ..vehicle import dof4
 from ..vehicle.model import VehicleModel
@@ -49,16 +49,66 @@ ANTI_WINDUP = ("none", "conditional")
 #: The tolerance of conditional integration (``control/windup.py``), re-exported.
 ANTI_WINDUP_RTOL = windup.ANTI_WINDUP_RTOL
 
-# -- packed parameters --------------------------------------------------------------------------
-P_MODEL = 0
-P_GAMMA1, P_GAMMA2, P_RHO1, P_RHO2, P_RHO3, P_K, P_KOBS = 16, 20, 24, 28, 32, 36, 40
-P_SAMPLE_TIME = 44
-P_ANTI_WINDUP = 45
-PARAMS = 46
-# -- state --------------------------------------------------------------------------------------
-Z_INT_ETA, Z_INT_VE, Z_INT_SIGN, Z_VC_PREV, Z_STARTED, Z_OBS = 0, 4, 8, 12, 16, 17
-Z_ETA_E, Z_V_E, Z_S_N, Z_V_C, Z_TAU_C, Z_EST, Z_S_W = 21, 25, 29, 33, 37, 41, 45
-STATE = 49
+# -- packed parameters: the nominal model, the gains (4 each, SlidingModeGains' field order) ----
+PARAMETERS = Block(
+    "P_",
+    ("model", dof4.SIZE),
+    ("gamma1", 4),
+    ("gamma2", 4),
+    ("rho1", 4),
+    ("rho2", 4),
+    ("rho3", 4),
+    ("k", 4),
+    ("kobs", 4),
+    ("sample_time", 1),
+    ("anti_windup", 1),
+)
+(
+    P_MODEL,
+    P_GAMMA1,
+    P_GAMMA2,
+    P_RHO1,
+    P_RHO2,
+    P_RHO3,
+    P_K,
+    P_KOBS,
+    P_SAMPLE_TIME,
+    P_ANTI_WINDUP,
+) = PARAMETERS.offsets
+PARAMS = PARAMETERS.size
+# -- state: the integrals, the previous v_c, the observer's S, the last command's signals -------
+STATE_BLOCK = Block(
+    "Z_",
+    ("int_eta", 4),
+    ("int_ve", 4),
+    ("int_sign", 4),
+    ("vc_prev", 4),
+    ("started", 1),
+    ("obs", 4),
+    ("eta_e", 4),
+    ("v_e", 4),
+    ("s_n", 4),
+    ("v_c", 4),
+    ("tau_c", 4),
+    ("est", 4),
+    ("s_w", 4),
+)
+(
+    Z_INT_ETA,
+    Z_INT_VE,
+    Z_INT_SIGN,
+    Z_VC_PREV,
+    Z_STARTED,
+    Z_OBS,
+    Z_ETA_E,
+    Z_V_E,
+    Z_S_N,
+    Z_V_C,
+    Z_TAU_C,
+    Z_EST,
+    Z_S_W,
+) = STATE_BLOCK.offsets
+STATE = STATE_BLOCK.size
 #: Floats of working space the laws need (``scratch``; no allocation inside a law).
 SCRATCH = 8
 
@@ -200,18 +250,17 @@ class DoubleLoopSlidingMode(CompiledController):
     def pack(self) -> np.ndarray:
         """The :data:`PARAMS`-float parameter block of the laws."""
         g = self.gains
-        return np.concatenate(
-            [
-                self.model.pack(),
-                g.gamma1,
-                g.gamma2,
-                g.rho1,
-                g.rho2,
-                g.rho3,
-                g.k,
-                g.K,
-                [self.sample_time, 1.0 if self.anti_windup == "conditional" else 0.0],
-            ]
+        return PARAMETERS.pack(
+            model=self.model.pack(),
+            gamma1=g.gamma1,
+            gamma2=g.gamma2,
+            rho1=g.rho1,
+            rho2=g.rho2,
+            rho3=g.rho3,
+            k=g.k,
+            kobs=g.K,
+            sample_time=self.sample_time,
+            anti_windup=1.0 if self.anti_windup == "conditional" else 0.0,
         )
 
     def saturated_axes(self, tau_applied: np.ndarray) -> np.ndarray:

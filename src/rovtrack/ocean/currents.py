@@ -35,10 +35,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._jit import law, standard_normal
+from .._shapes import Block
 
 NONE_TAG, CONSTANT_TAG, GAUSS_MARKOV_TAG = 0, 1, 2
-C_KIND, C_MEAN, C_SIGMA, C_TIME = 0, 1, 4, 7
-BLOCK_SIZE = 8
+#: The block: kind tag, mean (NED, m/s), sigma (m/s), time constant (s).
+BLOCK = Block("C_", ("kind", 1), ("mean", 3), ("sigma", 3), ("time", 1))
+C_KIND, C_MEAN, C_SIGMA, C_TIME = BLOCK.offsets
+BLOCK_SIZE = BLOCK.size
 
 
 def current_vector(speed: float, direction_deg: float, vertical_deg: float = 0.0) -> np.ndarray:
@@ -72,12 +75,9 @@ class CurrentModel:
 
     def pack(self) -> np.ndarray:
         """The current's block (see the module)."""
-        block = np.zeros(BLOCK_SIZE)
-        block[C_KIND] = CURRENTS[self.kind]
-        block[C_MEAN : C_MEAN + 3] = self.mean
-        block[C_SIGMA : C_SIGMA + 3] = self.sigma
-        block[C_TIME] = self.time_constant
-        return block
+        return BLOCK.pack(
+            kind=CURRENTS[self.kind], mean=self.mean, sigma=self.sigma, time=self.time_constant
+        )
 
 
 #: ``[current] kind`` -> law tag.
@@ -118,14 +118,15 @@ def advance(c, dt, now, following):
 
 
 @law(inline="llvm")
-def body_current(n, att6, att4_c, att4_s, nu, now, following, frac, dt, nu_c, nu_c_dot):
-    """``nu_c`` and its rate ``nu_c_dot`` (body, n each) a fraction ``frac`` into the step.
+def body_current(n, att6, att4_c, att4_s, nu, now, following, elapsed, dt, nu_c, nu_c_dot):
+    """``nu_c`` and its rate ``nu_c_dot`` (body, n each) ``elapsed`` s into a step of ``dt`` s.
 
-    ``v_c = v_k + frac (v_{k+1} - v_k)``, ``v_c_dot = (v_{k+1} - v_k)/dt`` (NED);
+    ``v_c = v_k + (elapsed/dt) (v_{k+1} - v_k)``, ``v_c_dot = (v_{k+1} - v_k)/dt`` (NED);
     ``nu_c = [R^T v_c; 0]`` and ``d/dt (R^T v_c) = R^T v_c_dot - omega x (R^T v_c)`` with
     ``omega`` the body angular rate. ``att6`` is the 6-DoF ``R_zyx`` (row-major) when ``n == 6``;
     on 4 DoF ``R = R(psi)`` from ``att4_c, att4_s`` = cos, sin psi.
     """
+    frac = elapsed / dt
     vx = now[0] + frac * (following[0] - now[0])
     vy = now[1] + frac * (following[1] - now[1])
     vz = now[2] + frac * (following[2] - now[2])

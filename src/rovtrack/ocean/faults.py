@@ -22,23 +22,38 @@ stuck force (6)].
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .._jit import law
+from .._shapes import Block
+from ..vehicle import dof6
 
 DEAD, STUCK, EFFICIENCY = 1, 2, 3
 #: ``[[fault]] kind`` -> law tag.
 FAULT_KINDS: dict[str, int] = {"dead": DEAD, "stuck": STUCK, "efficiency": EFFICIENCY}
 MAX_FAULTS = 8
 MAX_EPOCHS = MAX_FAULTS + 1
-F_COUNT = 0
-F_FAULTS = 1  # 4 floats per fault
-F_EPOCHS = F_FAULTS + 4 * MAX_FAULTS  # the epoch count
-F_EPOCH = F_EPOCHS + 1  # 9 floats per epoch
-EPOCH_SIZE = 9
-BLOCK_SIZE = F_EPOCH + EPOCH_SIZE * MAX_EPOCHS
+#: One fault's record: thruster index, kind tag, start step, value.
+FAULT = Block("FAULT_", ("thruster", 1), ("kind", 1), ("start", 1), ("value", 1))
+FAULT_THRUSTER, FAULT_KIND, FAULT_START, FAULT_VALUE = FAULT.offsets
+FAULT_SIZE = FAULT.size
+#: One aware-allocation epoch's record: start step, allocation-block offset, table offset, the
+#: stuck thrusters' force (one per DoF, 6 at most).
+EPOCH = Block("EPOCH_", ("start", 1), ("alloc", 1), ("table", 1), ("stuck", dof6.DOF))
+EPOCH_START, EPOCH_ALLOC, EPOCH_TABLE, EPOCH_STUCK = EPOCH.offsets
+EPOCH_SIZE = EPOCH.size
+#: The block: the fault count, the faults, the epoch count, the epochs.
+BLOCK = Block(
+    "F_",
+    ("count", 1),
+    ("faults", FAULT_SIZE * MAX_FAULTS),
+    ("epochs", 1),
+    ("epoch", EPOCH_SIZE * MAX_EPOCHS),
+)
+F_COUNT, F_FAULTS, F_EPOCHS, F_EPOCH = BLOCK.offsets
+BLOCK_SIZE = BLOCK.size
 
 
 @dataclass(frozen=True)
@@ -101,27 +116,65 @@ class ThrusterFaults:
 
     def pack_block(self, dt: float, epochs: list[tuple[int, int, int, np.ndarray]]) -> np.ndarray:
         """The block; ``epochs``: (start step, allocation offset, table offset, stuck force)."""
-        block = np.zeros(BLOCK_SIZE)
-        block[F_COUNT] = len(self.faults)
+        records = np.zeros((MAX_FAULTS, FAULT_SIZE))
         for i, f in enumerate(self.faults):
-            o = F_FAULTS + 4 * i
-            block[o : o + 4] = (f.thruster, FAULT_KINDS[f.kind], self.start_step(f, dt), f.value)
-        block[F_EPOCHS] = len(epochs)
+            records[i] = FAULT.pack(
+                thruster=f.thruster,
+                kind=FAULT_KINDS[f.kind],
+                start=self.start_step(f, dt),
+                value=f.value,
+            )
+        epoch_records = np.zeros((MAX_EPOCHS, EPOCH_SIZE))
         for e, (start, alloc_off, table_off, stuck) in enumerate(epochs):
-            o = F_EPOCH + EPOCH_SIZE * e
-            block[o : o + 3] = (start, alloc_off, table_off)
-            block[o + 3 : o + 3 + stuck.size] = stuck
-        return block
+            force = np.zeros(dof6.DOF)
+            force[: stuck.size] = stuck
+            epoch_records[e] = EPOCH.pack(
+                start=start, alloc=alloc_off, table=table_off, stuck=force
+            )
+        return BLOCK.pack(
+            count=len(self.faults), faults=records, epochs=len(epochs), epoch=epoch_records
+        )
+
+    def aware_allocators(self, allocator, dt: float) -> list[tuple[int, object, np.ndarray]]:
+        """The allocations an aware run switches to: per epoch (:meth:`epochs`) its start
+        step, the run's allocator kind built on that epoch's ``B_T`` (:meth:`matrix_at`; a
+        removed thruster is asked for exactly nothing) and the stuck force to subtract."""
+        out = []
+        for step in self.epochs(dt):
+            matrix, stuck = self.matrix_at(allocator.config.matrix, step, dt)
+            out.append((step, _allocator_on(allocator, matrix, self.removed(step, dt)), stuck))
+        return out
+
+
+def _allocator_on(allocator, matrix: np.ndarray, removed: list[int]):
+    """``allocator``'s kind on ``B_T = matrix``, the ``removed`` thrusters' rows of its
+    pseudo-inverses zeroed (``pinv`` leaves ~1e-13 there)."""
+    from ..actuators.thrusters import pack_block
+
+    aware = type(allocator)(replace(allocator.config, matrix=matrix))
+    pinv = aware.config.pseudo_inverse()
+    pinv[removed] = 0.0
+    aware.block = pack_block(pinv, matrix, aware.config.lower, aware.config.upper)
+    if aware.table.size > 1:
+        table = aware.table.reshape(-1, matrix.shape[1], matrix.shape[0]).copy()
+        table[:, removed] = 0.0
+        aware.table = table.ravel()
+    return aware
+
+
+def no_faults() -> np.ndarray:
+    """The block of healthy thrusters."""
+    return np.zeros(BLOCK_SIZE)
 
 
 @law(inline="ir")
 def epoch(f, k):
-    """The aware-allocation epoch of step ``k``: its block offset in ``f`` (``F_EPOCH + 9 e``),
-    or -1 before the first fault (healthy allocation)."""
+    """The aware-allocation epoch of step ``k``: its block offset in ``f``
+    (``F_EPOCH + EPOCH_SIZE e``), or -1 before the first fault (healthy allocation)."""
     found = -1
     for e in range(int(f[F_EPOCHS])):
         o = F_EPOCH + EPOCH_SIZE * e
-        if f[o] <= k:
+        if f[o + EPOCH_START] <= k:
             found = o
     return found
 
@@ -132,21 +185,22 @@ def deliver(f, k, m, force, state, now):
     mean), ``now`` (m, at the step's start) and the thruster-dynamics state ``state`` (m; a
     dead or stuck thruster's output is that value)."""
     for i in range(int(f[F_COUNT])):
-        o = F_FAULTS + 4 * i
-        if f[o + 2] > k:
+        o = F_FAULTS + FAULT_SIZE * i
+        if f[o + FAULT_START] > k:
             continue
-        j = int(f[o])
-        kind = f[o + 1]
+        j = int(f[o + FAULT_THRUSTER])
+        kind = f[o + FAULT_KIND]
+        value = f[o + FAULT_VALUE]
         if kind == DEAD:
             force[j] = 0.0
             state[j] = 0.0
             now[j] = 0.0
         elif kind == STUCK:
-            force[j] = f[o + 3]
-            state[j] = f[o + 3]
-            now[j] = f[o + 3]
+            force[j] = value
+            state[j] = value
+            now[j] = value
         elif kind == EFFICIENCY:
-            force[j] = force[j] * f[o + 3]
-            now[j] = now[j] * f[o + 3]
+            force[j] = force[j] * value
+            now[j] = now[j] * value
         else:
             raise ValueError("unknown fault kind")

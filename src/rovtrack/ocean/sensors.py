@@ -41,11 +41,28 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._jit import law, standard_normal
+from .._shapes import Block
 from ..vehicle import dof4, dof6
 
-S_ON, S_FILTER, S_SIGMA, S_BIAS, S_PERIOD, S_DELAY, S_GAIN = 0, 1, 2, 14, 26, 38, 50
-SLOTS = 12
-BLOCK_SIZE = 62
+#: Components a block has room for: ``[eta, nu]`` of a 6-DoF vehicle.
+SLOTS = 2 * dof6.DOF
+#: The block: the flag, the filter flag, then per slot sigma, bias, period (steps), delay
+#: (steps), filter gain.
+BLOCK = Block(
+    "S_",
+    ("on", 1),
+    ("filter", 1),
+    ("sigma", SLOTS),
+    ("bias", SLOTS),
+    ("period", SLOTS),
+    ("delay", SLOTS),
+    ("gain", SLOTS),
+)
+S_ON, S_FILTER, S_SIGMA, S_BIAS, S_PERIOD, S_DELAY, S_GAIN = BLOCK.offsets
+BLOCK_SIZE = BLOCK.size
+#: Floats of a row of a run's ring of samples (``measure``): the samples, then the estimates
+#: when they were taken.
+RING_WIDTH = 2 * SLOTS
 #: Longest delay (s): beyond any acoustic link's (a USBL fix at 4 km depth is ~6 s late); it
 #: bounds the samples a run keeps in flight (``ring_size``).
 MAX_DELAY = 60.0
@@ -106,32 +123,37 @@ class SensorSuite:
         Raises ValueError when a rate's period or a delay is not a whole number of steps (to
         1e-9), or a value has the wrong number of components.
         """
-        block = np.zeros(BLOCK_SIZE)
-        block[S_ON] = 1.0
-        block[S_FILTER] = FILTERS[self.filter]
-        block[S_PERIOD : S_PERIOD + SLOTS] = 1.0
-        block[S_GAIN : S_GAIN + SLOTS] = 1.0
+        sigma, bias, delay = np.zeros(SLOTS), np.zeros(SLOTS), np.zeros(SLOTS)
+        period, gain = np.ones(SLOTS), np.ones(SLOTS)
         for name, sensor in self.sensors.items():
             if name not in CHANNELS:
                 raise ValueError(f"unknown sensor channel {name!r} (expected one of {CHANNELS})")
             comps = CHANNELS[name][0 if dof == 4 else 1]
-            sigma = _per_component(f"{name}.sigma", sensor.sigma, len(comps))
-            bias = _per_component(f"{name}.bias", sensor.bias, len(comps))
+            sigmas = _per_component(f"{name}.sigma", sensor.sigma, len(comps))
+            biases = _per_component(f"{name}.bias", sensor.bias, len(comps))
             if not 0.0 <= sensor.delay <= MAX_DELAY:
                 got = f"{sensor.delay:g}"
                 raise SensorError(f"{name}.delay", f"expected 0 to {MAX_DELAY:g} s, got {got}")
             if sensor.rate != 0 and not 1.0 / sensor.rate <= MAX_PERIOD:
                 slowest = f"{1 / MAX_PERIOD:.3g} Hz (1 per hour)"
                 raise SensorError(f"{name}.rate", f"expected 0 or at least {slowest}")
-            period = 1 if sensor.rate == 0 else steps_of(f"{name}.rate", 1.0 / sensor.rate, dt)
-            delay = steps_of(f"{name}.delay", sensor.delay, dt, allow_zero=True)
+            steps = 1 if sensor.rate == 0 else steps_of(f"{name}.rate", 1.0 / sensor.rate, dt)
+            late = steps_of(f"{name}.delay", sensor.delay, dt, allow_zero=True)
             for c, i in enumerate(comps):
-                block[S_SIGMA + i] = sigma[c]
-                block[S_BIAS + i] = bias[c]
-                block[S_PERIOD + i] = period
-                block[S_DELAY + i] = delay
-                block[S_GAIN + i] = self.filter_gain
-        return block
+                sigma[i] = sigmas[c]
+                bias[i] = biases[c]
+                period[i] = steps
+                delay[i] = late
+                gain[i] = self.filter_gain
+        return BLOCK.pack(
+            on=1.0,
+            filter=FILTERS[self.filter],
+            sigma=sigma,
+            bias=bias,
+            period=period,
+            delay=delay,
+            gain=gain,
+        )
 
 
 def _per_component(name: str, values, count: int) -> np.ndarray:
@@ -175,11 +197,11 @@ def ring_size(block: np.ndarray) -> int:
 def measure(s, k, n, dt, eta, nu, ring, eta_m, nu_m, att, rate):
     """The measurements of step ``k`` into ``eta_m``, ``nu_m`` (n each; see the module).
 
-    ``ring`` (Q, 24) keeps each component's last samples (sample ``j`` in row ``j % Q``,
-    columns 0-11) and, for the filter, the estimate when each was taken (columns 12-23).
-    With the filter, ``eta_m`` holds the estimate from the last step on entry (``k > 0``) and
-    ``nu_m`` the velocities measured then; ``att`` (13 floats) and ``rate`` (1 x n) are
-    scratch.
+    ``ring`` (Q, :data:`RING_WIDTH`) keeps each component's last samples (sample ``j`` in row
+    ``j % Q``, its first :data:`SLOTS` columns) and, for the filter, the estimate when each was
+    taken (the next :data:`SLOTS`). With the filter, ``eta_m`` holds the estimate from the last
+    step on entry (``k > 0``) and ``nu_m`` the velocities measured then; ``att``
+    (``dof6.ATT_SIZE`` floats) and ``rate`` (1 x n) are scratch.
     """
     q = ring.shape[0]
     filtered = s[S_FILTER] != 0.0

@@ -22,7 +22,7 @@ from ..errors import RovtrackError, SimulationDiverged
 from ..metrics import compute_metrics, finish, non_finite_metric
 from ..ocean.disturbance import MEMO_SIZE
 from .compiling import interruptible
-from .layout import I_DOF, I_STEPS, I_THRUSTERS, OK, markers, series_width, workspace
+from .layout import FINAL_SIZE, I_DOF, I_STEPS, I_THRUSTERS, OK, markers, series_width, workspace
 from .loop import ClosedLoop, result_from_series, simulate
 from .pack import UnsupportedByCompiledEngine, pack
 from .result import SimResult
@@ -58,7 +58,7 @@ def _execute(packed, log_every: int, n_log: int, workers: int | None):
     ws = workspace(packed, MEMO_SIZE)
     reason = np.zeros(runs, dtype=np.int64)
     step = np.zeros(runs, dtype=np.int64)
-    final = np.zeros((runs, 13))
+    final = np.zeros((runs, FINAL_SIZE))
     launch = markers(packed)
     threads = _threads(workers)
     if runs > 1 and threads > 1:

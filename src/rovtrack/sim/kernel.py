@@ -1,12 +1,12 @@
 """The compiled driver: many runs of :mod:`rovtrack.sim.step`, spread over cores.
 
-:func:`run_one` is the step order of :mod:`rovtrack.sim.step` in a compiled loop, the
-controller chosen by its tag (:mod:`rovtrack.sim.dispatch`); :func:`run_batch` runs one row of
-a packed batch per run with ``prange``. On one thread the engine calls :func:`run_one` from
-Python once per run (``engines._execute``): a compiled serial loop around it would cost a
-second optimization of the whole kernel at the first run (~6 s of CPU) to save microseconds
-per run. A run in a batch computes exactly what it computes alone, and what the Python loop
-computes.
+:func:`run_one` calls the stages of :mod:`rovtrack.sim.step` in a compiled loop, with the
+controller chosen by its tag (:mod:`rovtrack.sim.dispatch`) between them; :func:`run_batch`
+runs one row of a packed batch per run with ``prange``. On one thread the engine calls
+:func:`run_one` from Python once per run (``engines._execute``): a compiled serial loop
+around it would cost a second optimization of the whole kernel at the first run (~6 s of
+CPU) to save microseconds per run. A run in a batch computes exactly what it computes alone,
+and what the Python loop computes.
 """
 
 from __future__ import annotations
@@ -25,18 +25,18 @@ from .layout import (
     I_TABLE,
     OK,
     T_DIRECT,
+    X_CONTROL_SCRATCH,
     X_EST,
     X_ETA,
     X_ETA4,
     X_INFO,
     X_NU,
     X_NU4,
-    X_SCRATCH,
     X_TAU4,
     X_TAU_REQ,
     X_TAU_T4,
 )
-from .step import actuate, advance, first_stage, record, sense, start
+from .step import post_command, post_update, pre_control, start
 
 
 @law
@@ -46,7 +46,8 @@ def run_one(packed, r, ws, log_every, series, final, markers):
     :class:`~.layout.Markers` (what its laws may need; :mod:`rovtrack.sim.step`).
 
     ``series`` receives its log rows, ``ws.acc[r]`` its metric accumulators, ``ws.state[r]``
-    its controller state and ``final`` (2 n + 1) the last state and the divergence value.
+    its controller state and ``final`` (``layout.FINAL_SIZE``) the last state and the
+    divergence value.
     """
     ints = packed.ints[r]
     n = ints[I_DOF]
@@ -59,13 +60,14 @@ def run_one(packed, r, ws, log_every, series, final, markers):
     ctrl = ints[I_CTRL]
     dt = sim[F_DT]
     x, th, memo, acc, ring = ws.x[r], ws.th[r], ws.memo[r], ws.acc[r], ws.nav[r]
+    scratch = x[X_CONTROL_SCRATCH]
     env = packed.env[r]
     six, ocean, baselines, redistributing = markers
     start(ints, env, packed.init[r, :n], packed.init[r, n : 2 * n], x, memo, acc, ocean)
     dispatch.control_reset(baselines, ctrl, control, state, x[X_NU4])
     reason, at = OK, -1
     for k in range(ints[I_STEPS]):
-        sense(k, ints, sim, env, x, ring, ocean)
+        pre_control(k, ints, sim, env, x, ring, ocean)
         mode = dispatch.control_command(
             baselines,
             ctrl,
@@ -78,22 +80,38 @@ def run_one(packed, r, ws, log_every, series, final, markers):
             x[X_TAU4],
             x[X_TAU_REQ],
             th[T_DIRECT],
-            x[X_SCRATCH],
+            scratch,
         )
         has_estimate = dispatch.control_estimate(baselines, ctrl, state, x[X_EST])
-        reason = actuate(mode, k, ints, sim, alloc, table, env, x, th, ocean, redistributing)
-        if reason != OK:
-            at = k
-            break
-        first_stage(k, ints, sim, plant, kinds, dist, memo, env, x, six, ocean)
-        reason = record(k, has_estimate, log_every, ref, series, ints, nominal, x, th, acc)
-        if reason != OK:
-            at = k
-            break
-        dispatch.control_update(
-            baselines, ctrl, control, state, x[X_NU4], x[X_TAU_T4], dt, x[X_SCRATCH]
+        reason = post_command(
+            mode,
+            k,
+            has_estimate,
+            log_every,
+            ref,
+            series,
+            ints,
+            sim,
+            plant,
+            nominal,
+            alloc,
+            table,
+            kinds,
+            dist,
+            memo,
+            env,
+            x,
+            th,
+            acc,
+            six,
+            ocean,
+            redistributing,
         )
-        reason = advance(k * dt, ints, sim, plant, kinds, dist, memo, env, x, six, ocean)
+        if reason == OK:
+            dispatch.control_update(
+                baselines, ctrl, control, state, x[X_NU4], x[X_TAU_T4], dt, scratch
+            )
+            reason = post_update(k, ints, sim, plant, kinds, dist, memo, env, x, six, ocean)
         if reason != OK:
             at = k
             break

@@ -5,8 +5,8 @@ disturbances, the limits) and advanced in a :class:`Workspace` (its state and sc
 allocated once per run). Both are ``NamedTuple`` s of arrays, which numba passes to compiled
 code and caches; they are defined here, in an importable module, so that it can.
 
-The logged series of a step are one row of floats, columns given by :func:`series_offsets`
-(sized by the vehicle's DoF ``n`` and thruster count ``m``).
+Every block is declared once (:class:`~rovtrack._shapes.Block`, or :data:`SERIES` for the
+logged row, whose columns are sized by the vehicle's DoF ``n`` and thruster count ``m``).
 """
 
 from __future__ import annotations
@@ -16,7 +16,9 @@ from typing import NamedTuple
 import numpy as np
 
 from .._jit import law
+from .._shapes import Block
 from ..actuators.thrusters import PINV_CLIP_TAG, dynamics_offset
+from ..control import pid, sliding
 from ..control.sliding import DSMC_TAG, NDO_STDSMC_TAG, STDSMC_TAG
 from ..metrics import A_THRUSTERS
 from ..ocean import currents, faults, sensors
@@ -25,85 +27,128 @@ from ..vehicle import dof6
 #: The paper's controllers (:class:`Markers`: every other kind is a baseline).
 SLIDING_TAGS = (DSMC_TAG, STDSMC_TAG, NDO_STDSMC_TAG)
 
-# -- header of a run (one row of ``PackedRuns.ints``) --------------------------------------------
-I_PLANT, I_DOF, I_CTRL, I_ALLOC, I_THRUSTERS, I_STEPS, I_DISTS, I_REF, I_TABLE, I_SEED = range(10)
-N_INTS = 10
+#: Controlled components the paper's controllers see (x, y, z, psi / u, v, w, r).
+CONTROLLED = 4
+#: Floats of a sampled reference row (``reference.sample``): eta_d, then eta_d_dot.
+REF_WIDTH = 2 * CONTROLLED
+#: Largest DoF (the padding of a run's DoF-sized rows).
+MAX_DOF = dof6.DOF
+#: Stages of the RK4 step (``integrate``; a row of slopes of eta and of nu each).
+RK4_STAGES = 4
+
+# -- header of a run (one row of ``PackedBatch.ints``) -------------------------------------------
+INTS = Block(
+    "I_",
+    ("plant", 1),
+    ("dof", 1),
+    ("ctrl", 1),
+    ("alloc", 1),
+    ("thrusters", 1),
+    ("steps", 1),
+    ("dists", 1),
+    ("ref", 1),
+    ("table", 1),
+    ("seed", 1),
+)
+I_PLANT, I_DOF, I_CTRL, I_ALLOC, I_THRUSTERS, I_STEPS, I_DISTS, I_REF, I_TABLE, I_SEED = (
+    INTS.offsets
+)
+N_INTS = INTS.size
 #: ``I_SEED`` of a run that draws no random numbers.
 NO_SEED = -1
-# -- simulation floats of a run -------------------------------------------------------------------
-F_DT, F_SPEED, F_RATE, F_DISTANCE = range(4)
-N_SIM = 4
+# -- simulation floats of a run: dt (s) and the divergence limits (m/s, rad/s, m) -------------
+SIM = Block("F_", ("dt", 1), ("speed", 1), ("rate", 1), ("distance", 1))
+F_DT, F_SPEED, F_RATE, F_DISTANCE = SIM.offsets
+N_SIM = SIM.size
 
 # -- a run's environment row (``PackedBatch.env``): current, sensors, faults blocks -------------
-ENV_CURRENT = 0
-ENV_SENSORS = ENV_CURRENT + currents.BLOCK_SIZE
-ENV_FAULTS = ENV_SENSORS + sensors.BLOCK_SIZE
-ENV_SIZE = ENV_FAULTS + faults.BLOCK_SIZE
+ENV = Block(
+    "ENV_",
+    ("current", currents.BLOCK_SIZE),
+    ("sensors", sensors.BLOCK_SIZE),
+    ("faults", faults.BLOCK_SIZE),
+)
+ENV_CURRENT, ENV_SENSORS, ENV_FAULTS = ENV.offsets
+ENV_SIZE = ENV.size
+#: A run's last state and divergence value (``kernel.run_one``'s ``final``): eta, nu, value.
+FINAL_SIZE = 2 * MAX_DOF + 1
 
 #: Divergence reasons (``step.divergence_reason``): what left the envelope.
 OK, NONFINITE_STATE, SPEED, RATE, DISTANCE, PITCH, NONFINITE_COMMAND, NONFINITE_FORCE = range(8)
 
-
-@law
-def series_offsets(n, m):
-    """Columns of a logged row: eta, nu, eta_d, eta_d_dot, error, tau_c, tau_T, tau_d (n each),
-    tau_L, tau_hat_L (4 each), u_cmd, u, saturated, u_del (m each), eta_meas, nu_meas (n each),
-    current (3); and the row width."""
-    tau_l = 8 * n
-    u_cmd = tau_l + 8
-    meas = u_cmd + 4 * m
-    return (
-        0,
-        n,
-        2 * n,
-        3 * n,
-        4 * n,
-        5 * n,
-        6 * n,
-        7 * n,
-        tau_l,
-        tau_l + 4,
-        u_cmd,
-        u_cmd + m,
-        u_cmd + 2 * m,
-        u_cmd + 3 * m,
-        meas,
-        meas + n,
-        meas + 2 * n,
-        meas + 2 * n + 3,
-    )
-
-
-SERIES_NAMES: tuple[str, ...] = (
-    "eta",
-    "nu",
-    "eta_d",
-    "eta_d_dot",
-    "error",
-    "tau_c",
-    "tau_T",
-    "tau_d",
-    "tau_L",
-    "tau_hat_L",
-    "u_cmd",
-    "u",
-    "saturated",
-    "u_del",
-    "eta_meas",
-    "nu_meas",
-    "current",
+# -- a logged row: (name, size) with the size per DoF, per thruster and fixed -------------------
+_PER_DOF, _PER_THRUSTER = (1, 0, 0), (0, 1, 0)
+SERIES: tuple[tuple[str, tuple[int, int, int]], ...] = (
+    ("eta", _PER_DOF),
+    ("nu", _PER_DOF),
+    ("eta_d", _PER_DOF),
+    ("eta_d_dot", _PER_DOF),
+    ("error", _PER_DOF),
+    ("tau_c", _PER_DOF),
+    ("tau_T", _PER_DOF),
+    ("tau_d", _PER_DOF),
+    ("tau_L", (0, 0, CONTROLLED)),
+    ("tau_hat_L", (0, 0, CONTROLLED)),
+    ("u_cmd", _PER_THRUSTER),
+    ("u", _PER_THRUSTER),
+    ("saturated", _PER_THRUSTER),
+    ("u_del", _PER_THRUSTER),
+    ("eta_meas", _PER_DOF),
+    ("nu_meas", _PER_DOF),
+    ("current", (0, 0, 3)),
 )
+SERIES_NAMES: tuple[str, ...] = tuple(name for name, _ in SERIES)
+#: Index of each series in :data:`SERIES` (``series_column``'s first argument).
+(
+    S_ETA,
+    S_NU,
+    S_ETA_D,
+    S_ETA_D_DOT,
+    S_ERROR,
+    S_TAU_C,
+    S_TAU_T,
+    S_TAU_D,
+    S_TAU_L,
+    S_TAU_HAT_L,
+    S_U_CMD,
+    S_U,
+    S_SATURATED,
+    S_U_DEL,
+    S_ETA_MEAS,
+    S_NU_MEAS,
+    S_CURRENT,
+) = range(len(SERIES))
+
+
+def _cumulative(sizes) -> tuple[tuple[int, ...], tuple[int, ...], tuple[int, ...]]:
+    """Each column's start as ``a n + b m + c`` (the last entry: the row width)."""
+    a, b, c = [0], [0], [0]
+    for per_n, per_m, fixed in sizes:
+        a.append(a[-1] + per_n)
+        b.append(b[-1] + per_m)
+        c.append(c[-1] + fixed)
+    return tuple(a), tuple(b), tuple(c)
+
+
+_START_N, _START_M, _START_C = _cumulative(size for _, size in SERIES)
+
+
+@law(inline="ir")
+def series_column(i, n, m):
+    """Where series ``i`` (``S_*``) starts in a logged row of an ``n``-DoF, ``m``-thruster run
+    (``i = len(SERIES)``: the row's width)."""
+    return _START_N[i] * n + _START_M[i] * m + _START_C[i]
 
 
 def series_columns(n: int, m: int) -> dict[str, slice]:
-    """:func:`series_offsets` as ``name -> slice`` of a row."""
-    o = series_offsets.py_func(n, m)  # the law's source, run as Python: nothing to compile
+    """The logged row's columns as ``name -> slice``."""
+    o = [series_column.py_func(i, n, m) for i in range(len(SERIES) + 1)]
     return {name: slice(o[i], o[i + 1]) for i, name in enumerate(SERIES_NAMES)}
 
 
 def series_width(n: int, m: int) -> int:
     """Floats of one logged row."""
-    return series_offsets.py_func(n, m)[-1]
+    return series_column.py_func(len(SERIES), n, m)
 
 
 class RunModel(NamedTuple):
@@ -132,9 +177,53 @@ class RunModel(NamedTuple):
     env: np.ndarray
 
 
-#: Rows of a run's workspace matrix ``x`` (:data:`X_WIDTH` floats each; a DoF-sized vector
-#: uses its first n entries): the state, its controlled components, the forces of the step,
-#: the error, scratch space, the RK4 stage and the slopes.
+#: Rows of a run's workspace matrix ``x`` (:data:`X_WIDTH` floats each; a DoF-sized vector uses
+#: its first n entries), each with one meaning: the state and its controlled components; the
+#: forces of the step (the controller's 4-DoF command, the force asked, the applied force and
+#: its controlled components, the logged disturbance, ``tau_L``, the estimate ``tau_hat_L``);
+#: the error; the attitude of a stage; the RK4 stage's state, disturbance and one
+#: disturbance's part; the redistributed allocator's residual; the divergence value; the RK4
+#: slopes (4 rows each); the measured state; the current at the step's start and end (NED), the
+#: body current and its rate, the force an aware allocation is asked; and the scratch rows of
+#: the laws that need one (each its own): the controller's, the plant's, ``record``'s true
+#: ``u, v, w, r`` and ``N0`` at them, the sensors' dead reckoning (attitude, pose rate).
+ROWS = Block(
+    "X_",
+    ("eta", 1),
+    ("nu", 1),
+    ("eta4", 1),
+    ("nu4", 1),
+    ("tau4", 1),
+    ("tau_req", 1),
+    ("tau_t", 1),
+    ("tau_t4", 1),
+    ("tau_d", 1),
+    ("tau_l", 1),
+    ("est", 1),
+    ("error", 1),
+    ("att", 1),
+    ("se", 1),
+    ("sn", 1),
+    ("td_stage", 1),
+    ("part", 1),
+    ("tau_r", 1),
+    ("info", 1),
+    ("ke", RK4_STAGES),
+    ("kn", RK4_STAGES),
+    ("eta_m", 1),
+    ("nu_m", 1),
+    ("cur0", 1),
+    ("cur1", 1),
+    ("nuc", 1),
+    ("nuc_dot", 1),
+    ("tau_a", 1),
+    ("control_scratch", 1),
+    ("plant_scratch", 1),
+    ("true_nu4", 1),
+    ("n0", 1),
+    ("nav_att", 1),
+    ("nav_rate", 1),
+)
 (
     X_ETA,
     X_NU,
@@ -149,26 +238,51 @@ class RunModel(NamedTuple):
     X_EST,
     X_ERROR,
     X_ATT,
-    X_SCRATCH,
     X_SE,
     X_SN,
     X_TD_STAGE,
     X_PART,
     X_TAU_R,
     X_INFO,
-) = range(20)
-X_KE = 20  # 4 rows: RK4 slopes of eta
-X_KN = 24  # 4 rows: RK4 slopes of nu
-#: The measured state (``sensors``), the current at the step's start and end (NED), the body
-#: current and its rate (``currents.body_current``), the force an aware allocation is asked.
-X_ETA_M, X_NU_M, X_CUR0, X_CUR1, X_NUC, X_NUC_DOT, X_TAU_A = range(28, 35)
-N_X = 35
-X_WIDTH = 13  # the widest row: the 6-DoF attitude scratch (dof6.ATT_SIZE)
-#: Rows of a run's thruster matrix ``th`` (m floats each; flags as 0/1): ``T_FORCE`` the
-#: delivered thrust's mean over the step (what the plant feels), ``T_NOW`` its value at the
-#: step's start (what is logged as ``u_del``), ``T_STATE`` the dynamics' state.
-T_DIRECT, T_CMD, T_U, T_SAT, T_FREE, T_STATE, T_FORCE, T_NOW = range(8)
-N_T = 8
+    X_KE,
+    X_KN,
+    X_ETA_M,
+    X_NU_M,
+    X_CUR0,
+    X_CUR1,
+    X_NUC,
+    X_NUC_DOT,
+    X_TAU_A,
+    X_CONTROL_SCRATCH,
+    X_PLANT_SCRATCH,
+    X_TRUE_NU4,
+    X_N0,
+    X_NAV_ATT,
+    X_NAV_RATE,
+) = ROWS.offsets
+N_X = ROWS.size
+#: Floats of the plant's scratch row (``dof6.derivative_in_current``: two 6-vectors).
+PLANT_SCRATCH = 2 * MAX_DOF
+#: The widest row: the 6-DoF attitude, the plant's and the controllers' scratch.
+X_WIDTH = max(dof6.ATT_SIZE, PLANT_SCRATCH, sliding.SCRATCH, pid.SCRATCH, MAX_DOF)
+#: Rows of a run's thruster matrix ``th`` (m floats each; flags as 0/1): the thrusts a
+#: controller commands directly, the allocation's command, the saturated thrusts and their
+#: flags, the redistributed allocator's free thrusters, the thruster dynamics' state,
+#: ``T_FORCE`` the delivered thrust's mean over the step (what the plant feels), ``T_NOW``
+#: its value at the step's start (what is logged as ``u_del``).
+THRUSTS = Block(
+    "T_",
+    ("direct", 1),
+    ("cmd", 1),
+    ("u", 1),
+    ("sat", 1),
+    ("free", 1),
+    ("state", 1),
+    ("force", 1),
+    ("now", 1),
+)
+T_DIRECT, T_CMD, T_U, T_SAT, T_FREE, T_STATE, T_FORCE, T_NOW = THRUSTS.offsets
+N_T = THRUSTS.size
 
 
 class Workspace(NamedTuple):
@@ -176,8 +290,8 @@ class Workspace(NamedTuple):
 
     x : (R, N_X, X_WIDTH) the vectors of the step, rows ``X_*``; th : (R, N_T, m) the thrusts,
     rows ``T_*``; memo : (R, q, MEMO_SIZE) the sinusoids' memos; acc : (R, ·) the metric
-    accumulators; state : (R, Z) the controllers' states; nav : (R, Q, 24) the sensors' samples
-    in flight and the estimates when they were taken (``sensors.measure``).
+    accumulators; state : (R, Z) the controllers' states; nav : (R, Q, sensors.RING_WIDTH) the
+    sensors' samples in flight and the estimates when they were taken (``sensors.measure``).
     """
 
     x: np.ndarray
@@ -191,10 +305,11 @@ class Workspace(NamedTuple):
 class PackedBatch(NamedTuple):
     """Runs as the kernel's inputs: one leading row per run (``r``), padded to the largest.
 
-    ints (R, N_INTS); sim (R, N_SIM); plant (R, P); nominal (R, 16); alloc (R, A); table (T,);
-    dist_kinds (R, Q, 2); dist (R, Q, BLOCK_SIZE); init (R, 12): eta0 then nu0 (n each);
+    ints (R, N_INTS); sim (R, N_SIM); plant (R, P); nominal (R, dof4.SIZE); alloc (R, A);
+    table (T,); dist_kinds (R, Q, 2); dist (R, Q, BLOCK_SIZE); init (R, 2 n of the largest run):
+    eta0 then nu0 (n each);
     control (R, C) and state (R, Z): the controllers' parameters and initial state;
-    ref (NR, steps_max, 8): the sampled references (a run's is ``ref[ints[r, I_REF]]``);
+    ref (NR, steps_max, REF_WIDTH): the sampled references (a run's is ``ref[ints[r, I_REF]]``);
     env (R, ENV_SIZE): the current, sensors and faults blocks.
     """
 
@@ -227,7 +342,7 @@ def workspace(packed: PackedBatch, memo_size: int) -> Workspace:
         np.full((runs, q, memo_size), np.nan),
         np.zeros((runs, A_THRUSTERS + 3 * m)),
         packed.state.copy(),
-        np.zeros((runs, ring, 2 * sensors.SLOTS)),
+        np.zeros((runs, ring, sensors.RING_WIDTH)),
     )
 
 

@@ -1,5 +1,5 @@
-"""The Python driver of the closed loop: the step order of :mod:`rovtrack.sim.step`, one
-stage at a time, with any controller that honours the protocol in between.
+"""The Python driver of the closed loop: the stages of :mod:`rovtrack.sim.step`, with any
+controller that honours the protocol in between.
 
 The stages are the compiled laws both engines share; this driver adds what the compiled one
 cannot do: call a Python-object controller (a user's, or a built-in one through its protocol
@@ -22,6 +22,7 @@ from ..reference import Trajectory
 from ..vehicle.model import VehicleModel
 from . import dispatch
 from .layout import (
+    CONTROLLED,
     DISTANCE,
     NONFINITE_COMMAND,
     NONFINITE_FORCE,
@@ -45,7 +46,7 @@ from .layout import (
 )
 from .pack import pack, run_model
 from .result import SimResult
-from .step import actuate, advance, first_stage, record, sense, start
+from .step import post_command, post_update, pre_control, start
 
 
 @dataclass(frozen=True)
@@ -191,14 +192,15 @@ def result_from_series(loop: ClosedLoop, rows: np.ndarray, has_estimate: bool) -
 
 def _command(ctrl, x, th, t, ref_row, dof: int) -> int:
     """Call a protocol controller; put its output where :func:`actuate` expects it."""
-    eta4, nu4 = x[X_ETA4, :4].copy(), x[X_NU4, :4].copy()
-    tau = np.asarray(ctrl.command(t, eta4, nu4, ref_row[:4].copy(), ref_row[4:].copy()), float)
+    eta4, nu4 = x[X_ETA4, :CONTROLLED].copy(), x[X_NU4, :CONTROLLED].copy()
+    eta_d, eta_d_dot = ref_row[:CONTROLLED].copy(), ref_row[CONTROLLED:].copy()
+    tau = np.asarray(ctrl.command(t, eta4, nu4, eta_d, eta_d_dot), float)
     direct = getattr(ctrl, "direct_thrust", None)
     if direct is not None:
         th[T_DIRECT] = direct
         return dispatch.MODE_THRUST
-    if tau.shape == (4,):
-        x[X_TAU4, :4] = tau
+    if tau.shape == (CONTROLLED,):
+        x[X_TAU4, :CONTROLLED] = tau
         return dispatch.MODE_CONTROLLED
     if tau.shape == (dof,):
         x[X_TAU_REQ, :dof] = tau
@@ -229,28 +231,44 @@ def simulate(loop: ClosedLoop) -> SimResult:
     x, th, memo, acc, ring = ws.x[0], ws.th[0], ws.memo[0], ws.acc[0], ws.nav[0]
     six, ocean, _, redistributing = markers(packed)
     start(run.ints, run.env, run.eta0, run.nu0, x, memo, acc, ocean)
-    model = (run.ints, run.sim, run.plant, run.dist_kinds, run.dist, memo, run.env, x, six, ocean)
+    plant = (run.ints, run.sim, run.plant, run.dist_kinds, run.dist, memo, run.env, x, six, ocean)
     ctrl = loop.controller
-    ctrl.reset(x[X_ETA4, :4].copy(), x[X_NU4, :4].copy())
+    ctrl.reset(x[X_ETA4, :CONTROLLED].copy(), x[X_NU4, :CONTROLLED].copy())
     has_estimate = False
     for k in range(loop.steps):
-        sense(k, run.ints, run.sim, run.env, x, ring, ocean)
+        pre_control(k, run.ints, run.sim, run.env, x, ring, ocean)
         mode = _command(ctrl, x, th, k * dt, ref[k], n)
         estimate = ctrl.disturbance_estimate()
         if estimate is not None:
-            x[X_EST, :4] = estimate
+            x[X_EST, :CONTROLLED] = estimate
             has_estimate = True
-        reason = actuate(
-            mode, k, run.ints, run.sim, run.alloc, run.table, run.env, x, th, ocean, redistributing
+        reason = post_command(
+            mode,
+            k,
+            estimate is not None,
+            1,
+            ref,
+            series,
+            run.ints,
+            run.sim,
+            run.plant,
+            run.nominal,
+            run.alloc,
+            run.table,
+            run.dist_kinds,
+            run.dist,
+            memo,
+            run.env,
+            x,
+            th,
+            acc,
+            six,
+            ocean,
+            redistributing,
         )
         if reason == OK:
-            first_stage(k, *model)
-            reason = record(
-                k, estimate is not None, 1, ref, series, run.ints, run.nominal, x, th, acc
-            )
-        if reason == OK:
-            ctrl.update(x[X_NU4, :4].copy(), x[X_TAU_T4, :4].copy(), dt)
-            reason = advance(k * dt, *model)
+            ctrl.update(x[X_NU4, :CONTROLLED].copy(), x[X_TAU_T4, :CONTROLLED].copy(), dt)
+            reason = post_update(k, *plant)
         if reason != OK:
             raise loop.limits.error(reason, float(x[X_INFO, 0]), n, k, dt)
     return result_from_series(loop, series, has_estimate)

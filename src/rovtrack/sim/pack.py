@@ -15,7 +15,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..errors import RovtrackError
-from ..ocean import currents, sensors
+from ..ocean import currents, faults, sensors
 from ..ocean.disturbance import BLOCK_SIZE, BODY_FRAME, INERTIAL_FRAME, SumOfDisturbances
 from ..reference import sample
 from .layout import (
@@ -23,19 +23,15 @@ from .layout import (
     ENV_FAULTS,
     ENV_SENSORS,
     ENV_SIZE,
-    I_ALLOC,
-    I_CTRL,
     I_DISTS,
     I_DOF,
-    I_PLANT,
-    I_REF,
-    I_SEED,
-    I_STEPS,
     I_TABLE,
-    I_THRUSTERS,
+    INTS,
     N_INTS,
     N_SIM,
     NO_SEED,
+    REF_WIDTH,
+    SIM,
     PackedBatch,
     RunModel,
 )
@@ -125,6 +121,137 @@ def run_model(packed: PackedBatch, r: int) -> RunModel:
     )
 
 
+#: A disturbance's ``frame`` -> the tag its law reads (anything else is an error).
+FRAMES: dict[str, int] = {"body": BODY_FRAME, "inertial": INERTIAL_FRAME}
+
+
+def frame_tag(part) -> int:
+    """The frame tag of disturbance ``part`` (:data:`FRAMES`); an unknown frame is an error."""
+    frame = getattr(part, "frame", None)
+    if frame not in FRAMES:
+        raise UnsupportedComponent(
+            f"disturbance {type(part).__qualname__} has frame {frame!r}; expected one of "
+            f"{', '.join(map(repr, FRAMES))}"
+        )
+    return FRAMES[frame]
+
+
+class _Shared:
+    """What runs of a batch share while it is packed: the sampled references (runs whose
+    references are equal share one) and the redistributed allocators' tables (by allocator)."""
+
+    def __init__(self) -> None:
+        self.refs: dict[tuple, int] = {}
+        self.ref_list: list[np.ndarray] = []
+        self.tables: dict[int, int] = {}
+        self.table_list: list[np.ndarray] = []
+        self.table_size = 0
+        self.keep: list = []  # the allocators whose ids key ``tables`` while packing
+
+    def reference(self, loop) -> int:
+        key = _reference_key(loop.trajectory, loop.steps, loop.dt)
+        if key not in self.refs:
+            self.refs[key] = len(self.ref_list)
+            self.ref_list.append(sample(loop.trajectory, loop.steps, loop.dt))
+        return self.refs[key]
+
+    def table(self, alloc) -> int:
+        """Where ``alloc``'s table starts in the batch's (0 when it has none)."""
+        if alloc.table.size <= 1:
+            return 0
+        if id(alloc) not in self.tables:
+            self.keep.append(alloc)
+            self.tables[id(alloc)] = self.table_size
+            self.table_list.append(alloc.table)
+            self.table_size += alloc.table.size
+        return self.tables[id(alloc)]
+
+    def references(self) -> np.ndarray:
+        steps_max = max([ref.shape[0] for ref in self.ref_list] + [1])
+        ref = np.zeros((max(len(self.ref_list), 1), steps_max, REF_WIDTH))
+        for i, sampled in enumerate(self.ref_list):
+            ref[i, : sampled.shape[0]] = sampled
+        return ref
+
+    def table_array(self) -> np.ndarray:
+        return np.concatenate(self.table_list) if self.table_list else np.zeros(1)
+
+
+def _pack_run(loop, python_controllers: bool, shared: _Shared) -> dict:
+    """One run's rows of the :class:`PackedBatch` arrays (unpadded)."""
+    plant = loop.plant
+    dof = plant.dof
+    ctrl = loop.controller
+    tag = component_tag(ctrl, PYTHON_CONTROLLER)
+    if tag < 0 and not python_controllers:
+        raise UnsupportedByCompiledEngine("controller", ctrl)
+    allocator = loop.allocator
+    _check_allocator(allocator)
+    if allocator.config.dof != dof:
+        raise RovtrackError(
+            f"the allocator's B_T has {allocator.config.dof} rows; the plant has {dof} DoF"
+        )
+    parts = disturbance_parts(loop.disturbance)
+    table_offset = shared.table(allocator)
+    lim = loop.limits
+    alloc, fault_block = _allocation_row(loop, shared, table_offset)
+    env = np.zeros(ENV_SIZE)
+    env[ENV_CURRENT:ENV_SENSORS] = _current_block(loop)
+    env[ENV_SENSORS:ENV_FAULTS] = (
+        loop.sensors.pack(dof, loop.dt) if loop.sensors is not None else sensors.no_sensors()
+    )
+    env[ENV_FAULTS:] = fault_block
+    return {
+        "ints": INTS.pack(
+            dtype=np.int64,
+            plant=plant.law.TAG,
+            dof=dof,
+            ctrl=tag,
+            alloc=allocator.TAG,
+            thrusters=allocator.config.count,
+            steps=loop.steps,
+            dists=len(parts),
+            ref=shared.reference(loop),
+            table=table_offset,
+            seed=_seed(loop),
+        ),
+        "sim": SIM.pack(dt=loop.dt, speed=lim.speed, rate=lim.yaw_rate, distance=lim.distance),
+        "plant": plant.plant_block(),
+        "nominal": loop.nominal.pack(),
+        "alloc": alloc,
+        "control": getattr(ctrl, "params", None) if tag >= 0 else None,
+        "state": getattr(ctrl, "state", None) if tag >= 0 else None,
+        "dists": [p.pack(dof) for p in parts],
+        "kinds": [(p.TAG, frame_tag(p)) for p in parts],
+        "init": np.concatenate(
+            [
+                _state_vector(loop.eta0, dof, "[initial] eta"),
+                _state_vector(loop.nu0, dof, "[initial] nu"),
+            ]
+        ),
+        "env": env,
+    }
+
+
+def _allocation_row(loop, shared: _Shared, table_offset: int) -> tuple[np.ndarray, np.ndarray]:
+    """A run's allocation row (the allocator's block, the thruster dynamics' block, then an
+    aware allocation's blocks, one per fault epoch) and its faults block."""
+    allocator = loop.allocator
+    dynamics = loop.actuators.pack() if loop.actuators is not None else np.zeros(1)
+    row = [allocator.block, dynamics]
+    if loop.faults is None:
+        return np.concatenate(row), faults.no_faults()
+    _check_faults(loop.faults, allocator.config.count)
+    epochs = []
+    if loop.faults.aware:
+        offset = allocator.block.size + dynamics.size
+        for step, aware, stuck in loop.faults.aware_allocators(allocator, loop.dt):
+            row.append(aware.block)
+            epochs.append((step, offset, shared.table(aware) - table_offset, stuck))
+            offset += aware.block.size
+    return np.concatenate(row), loop.faults.pack_block(loop.dt, epochs)
+
+
 def pack(loops: Sequence, python_controllers: bool = False) -> PackedBatch:
     """Pack closed loops (one run each) for :mod:`rovtrack.sim.kernel` or the Python loop.
 
@@ -139,124 +266,36 @@ def pack(loops: Sequence, python_controllers: bool = False) -> PackedBatch:
     UnsupportedByCompiledEngine
         A controller has no compiled law and ``python_controllers`` is False.
     UnsupportedComponent
-        A disturbance or allocator is not a built-in kind.
+        A disturbance or allocator is not a built-in kind, or a disturbance's frame unknown.
     """
-    loops = list(loops)
-    runs = len(loops)
-    ints = np.zeros((runs, N_INTS), dtype=np.int64)
-    sim = np.zeros((runs, N_SIM))
-    plants, nominals, allocs, controls, states, dists, kinds, inits = [], [], [], [], [], [], [], []
-    env = np.zeros((runs, ENV_SIZE))
-    keep: list = []
-    refs: dict[tuple, int] = {}
-    ref_list: list[np.ndarray] = []
-    tables: dict[int, int] = {}
-    table_list: list[np.ndarray] = []
-    table_size = 0
-    for r, loop in enumerate(loops):
-        plant = loop.plant
-        dof = plant.dof
-        ctrl = loop.controller
-        tag = component_tag(ctrl, PYTHON_CONTROLLER)
-        if tag < 0 and not python_controllers:
-            raise UnsupportedByCompiledEngine("controller", ctrl)
-        allocator = loop.allocator
-        _check_allocator(allocator)
-        if allocator.config.dof != dof:
-            raise RovtrackError(
-                f"the allocator's B_T has {allocator.config.dof} rows; the plant has {dof} DoF"
-            )
-        parts = disturbance_parts(loop.disturbance)
-        key = _reference_key(loop.trajectory, loop.steps, loop.dt)
-        if key not in refs:
-            refs[key] = len(ref_list)
-            ref_list.append(sample(loop.trajectory, loop.steps, loop.dt))
-
-        def table_of(alloc) -> int:
-            nonlocal table_size
-            if alloc.table.size <= 1:
-                return 0
-            if id(alloc) not in tables:
-                tables[id(alloc)] = table_size
-                table_list.append(alloc.table)
-                table_size += alloc.table.size
-            return tables[id(alloc)]
-
-        table_offset = table_of(allocator)
-        ints[r, I_PLANT] = plant.law.TAG
-        ints[r, I_DOF] = dof
-        ints[r, I_CTRL] = tag
-        ints[r, I_ALLOC] = allocator.TAG
-        ints[r, I_THRUSTERS] = allocator.config.count
-        ints[r, I_STEPS] = loop.steps
-        ints[r, I_DISTS] = len(parts)
-        ints[r, I_REF] = refs[key]
-        ints[r, I_TABLE] = table_offset
-        ints[r, I_SEED] = _seed(loop)
-        lim = loop.limits
-        sim[r] = (loop.dt, lim.speed, lim.yaw_rate, lim.distance)
-        plants.append(plant.plant_block())
-        nominals.append(loop.nominal.pack())
-        dynamics = loop.actuators.pack() if loop.actuators is not None else np.zeros(1)
-        alloc_row = [allocator.block, dynamics]
-        env[r, ENV_CURRENT:ENV_SENSORS] = _current_block(loop)
-        env[r, ENV_SENSORS:ENV_FAULTS] = (
-            loop.sensors.pack(dof, loop.dt) if loop.sensors is not None else sensors.no_sensors()
-        )
-        if loop.faults is not None:
-            epochs = []
-            if loop.faults.aware:
-                offset = allocator.block.size + dynamics.size
-                for step in loop.faults.epochs(loop.dt):
-                    aware = _aware_allocator(allocator, loop.faults, step, loop.dt)
-                    keep.append(aware)  # its id keys the table while packing
-                    alloc_row.append(aware.block)
-                    _, stuck = loop.faults.matrix_at(allocator.config.matrix, step, loop.dt)
-                    epochs.append((step, offset, table_of(aware) - table_offset, stuck))
-                    offset += aware.block.size
-            env[r, ENV_FAULTS:] = loop.faults.pack_block(loop.dt, epochs)
-            _check_faults(loop.faults, allocator.config.count)
-        allocs.append(np.concatenate(alloc_row))
-        controls.append(getattr(ctrl, "params", None) if tag >= 0 else None)
-        states.append(getattr(ctrl, "state", None) if tag >= 0 else None)
-        dists.append([p.pack(dof) for p in parts])
-        kinds.append(
-            [(p.TAG, INERTIAL_FRAME if p.frame == "inertial" else BODY_FRAME) for p in parts]
-        )
-        inits.append(
-            np.concatenate(
-                [
-                    _state_vector(loop.eta0, dof, "[initial] eta"),
-                    _state_vector(loop.nu0, dof, "[initial] nu"),
-                ]
-            )
-        )
-    q = max([len(d) for d in dists] + [1])
+    shared = _Shared()
+    rows = [_pack_run(loop, python_controllers, shared) for loop in loops]
+    runs = len(rows)
+    q = max([len(row["dists"]) for row in rows] + [1])
     dist = np.zeros((runs, q, BLOCK_SIZE))
     dist_kinds = np.zeros((runs, q, 2), dtype=np.int64)
-    for r in range(runs):
-        for i, block in enumerate(dists[r]):
+    for r, row in enumerate(rows):
+        for i, block in enumerate(row["dists"]):
             dist[r, i] = block
-            dist_kinds[r, i] = kinds[r][i]
-    steps_max = max([ref.shape[0] for ref in ref_list] + [1])
-    ref = np.zeros((max(len(ref_list), 1), steps_max, 8))
-    for i, sampled in enumerate(ref_list):
-        ref[i, : sampled.shape[0]] = sampled
-    table = np.concatenate(table_list) if table_list else np.zeros(1)
+            dist_kinds[r, i] = row["kinds"][i]
+
+    def stacked(name: str) -> np.ndarray:
+        return _stack([row[name] for row in rows])
+
     return PackedBatch(
-        ints,
-        sim,
-        _stack(plants),
-        _stack(nominals),
-        _stack(allocs),
-        table,
-        dist_kinds,
-        dist,
-        _stack(inits),
-        _stack(controls),
-        _stack(states),
-        ref,
-        env,
+        ints=np.array([row["ints"] for row in rows], dtype=np.int64).reshape(runs, N_INTS),
+        sim=np.array([row["sim"] for row in rows]).reshape(runs, N_SIM),
+        plant=stacked("plant"),
+        nominal=stacked("nominal"),
+        alloc=stacked("alloc"),
+        table=shared.table_array(),
+        dist_kinds=dist_kinds,
+        dist=dist,
+        init=stacked("init"),
+        control=stacked("control"),
+        state=stacked("state"),
+        ref=shared.references(),
+        env=np.array([row["env"] for row in rows]).reshape(runs, ENV_SIZE),
     )
 
 
@@ -285,26 +324,6 @@ def _check_faults(fault_set, count: int) -> None:
     for f in fault_set.faults:
         if not 0 <= f.thruster < count:
             raise RovtrackError(f"fault on thruster {f.thruster + 1}: the vehicle has {count}")
-
-
-def _aware_allocator(allocator, fault_set, step: int, dt: float):
-    """The run's allocator kind on the ``B_T`` an aware allocation uses from ``step`` on."""
-    from dataclasses import replace
-
-    from ..actuators.thrusters import pack_block
-
-    matrix, _ = fault_set.matrix_at(allocator.config.matrix, step, dt)
-    aware = type(allocator)(replace(allocator.config, matrix=matrix))
-    # a removed thruster is asked for exactly nothing (pinv leaves ~1e-13 in its row)
-    removed = fault_set.removed(step, dt)
-    pinv = aware.config.pseudo_inverse()
-    pinv[removed] = 0.0
-    aware.block = pack_block(pinv, matrix, aware.config.lower, aware.config.upper)
-    if aware.table.size > 1:
-        table = aware.table.reshape(-1, matrix.shape[1], matrix.shape[0]).copy()
-        table[:, removed] = 0.0
-        aware.table = table.ravel()
-    return aware
 
 
 def _stack(blocks: list) -> np.ndarray:

@@ -18,29 +18,38 @@ import math
 import numpy as np
 
 from .._jit import law
+from .._shapes import Block
 
 TAG = 0
 DOF = 4
-#: Offsets in the packed model: diag M, linear damping, quadratic damping, restoring g.
-MASS, LINEAR, QUADRATIC, RESTORING = 0, 4, 8, 12
-SIZE = 16
+#: The packed model: diag M, linear damping, quadratic damping, restoring g (4 each).
+MODEL = Block("", ("mass", 4), ("linear", 4), ("quadratic", 4), ("restoring", 4))
+MASS, LINEAR, QUADRATIC, RESTORING = MODEL.offsets
+SIZE = MODEL.size
 #: The plant's block adds the added masses (diag M_A, positive).
-ADDED = 16
-PLANT_SIZE = 20
+PLANT = Block("", ("nominal", SIZE), ("added", 4))
+NOMINAL, ADDED = PLANT.offsets
+PLANT_SIZE = PLANT.size
 #: ``attitude`` scratch: cos psi, sin psi.
-ATT_C, ATT_S = 0, 1
+ATTITUDE = Block("ATT_", ("c", 1), ("s", 1))
+ATT_C, ATT_S = ATTITUDE.offsets
 
 
 def pack(model) -> np.ndarray:
     """A :class:`~rovtrack.vehicle.model.VehicleModel` as its 16-float block."""
-    return np.concatenate(
-        [model.mass, model.linear_damping, model.quadratic_damping, model.restoring]
+    return MODEL.pack(
+        mass=model.mass,
+        linear=model.linear_damping,
+        quadratic=model.quadratic_damping,
+        restoring=model.restoring,
     )
 
 
 def pack_plant(model) -> np.ndarray:
-    """The simulated plant's 20-float block: :func:`pack` then the added masses."""
-    return np.concatenate([pack(model), model.added_mass])
+    """The simulated plant's 20-float block: :func:`pack` then the added masses (zeros when
+    the model has none)."""
+    added = model.added_mass if model.added_mass is not None else np.zeros(4)
+    return PLANT.pack(nominal=pack(model), added=added)
 
 
 @law(inline="llvm")

@@ -20,40 +20,44 @@ import math
 import numpy as np
 
 from .._jit import law
+from .._shapes import Block
 from ..kinematics import euler_rates, rotation_zyx
 
 TAG = 1
 DOF = 6
-M_RB, M_A, M_INV, LINEAR, QUADRATIC, WEIGHT, BUOYANCY, R_G, R_B = (
-    0,
-    36,
-    72,
-    108,
-    114,
-    120,
-    121,
-    122,
-    125,
+#: The packed model: M_RB, M_A, M^-1 row-major, the damping derivatives, W, B, r_g, r_b.
+MODEL = Block(
+    "",
+    ("m_rb", 36),
+    ("m_a", 36),
+    ("m_inv", 36),
+    ("linear", DOF),
+    ("quadratic", DOF),
+    ("weight", 1),
+    ("buoyancy", 1),
+    ("r_g", 3),
+    ("r_b", 3),
 )
-SIZE = 128
+M_RB, M_A, M_INV, LINEAR, QUADRATIC, WEIGHT, BUOYANCY, R_G, R_B = MODEL.offsets
+SIZE = MODEL.size
 #: ``attitude`` scratch: R_zyx row-major (9), cos phi, sin phi, cos theta, sin theta.
-ATT_R, ATT_CPHI, ATT_SPHI, ATT_CTHETA, ATT_STHETA = 0, 9, 10, 11, 12
-ATT_SIZE = 13
+ATTITUDE = Block("ATT_", ("r", 9), ("cphi", 1), ("sphi", 1), ("ctheta", 1), ("stheta", 1))
+ATT_R, ATT_CPHI, ATT_SPHI, ATT_CTHETA, ATT_STHETA = ATTITUDE.offsets
+ATT_SIZE = ATTITUDE.size
 
 
 def pack(model) -> np.ndarray:
     """A :class:`~rovtrack.vehicle.model.VehicleModel6` as its 128-float block."""
-    return np.concatenate(
-        [
-            model.rigid_mass.ravel(),
-            model.added_mass.ravel(),
-            model.inverse_mass.ravel(),
-            model.linear_damping,
-            model.quadratic_damping,
-            [model.weight, model.buoyancy],
-            model.r_g,
-            model.r_b,
-        ]
+    return MODEL.pack(
+        m_rb=model.rigid_mass,
+        m_a=model.added_mass,
+        m_inv=model.inverse_mass,
+        linear=model.linear_damping,
+        quadratic=model.quadratic_damping,
+        weight=model.weight,
+        buoyancy=model.buoyancy,
+        r_g=model.r_g,
+        r_b=model.r_b,
     )
 
 

@@ -70,8 +70,7 @@ class VehicleModel:
 
     def plant_block(self) -> np.ndarray:
         """The model as the simulated plant's block (:func:`.dof4.pack_plant`, 20 floats)."""
-        added = self.added_mass if self.added_mass is not None else np.zeros(4)
-        return np.concatenate([dof4.pack(self), added])
+        return dof4.pack_plant(self)
 
     def as_array(self) -> np.ndarray:
         """Alias of :meth:`pack` (rovtrack 0.1's name)."""
