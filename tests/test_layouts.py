@@ -1,5 +1,6 @@
-"""Every packed block is declared once (``_shapes.Block``): its offsets, its packing and the
-module constants the laws read agree, for every kind."""
+"""Every packed block is declared once (``_shapes.Block``, or ``_shapes.Sized`` when its sizes
+depend on the run): its offsets, its packing and the module constants the laws read agree, for
+every kind."""
 
 from __future__ import annotations
 
@@ -9,7 +10,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from rovtrack._shapes import Block
+from rovtrack._shapes import Block, Sized
+from rovtrack.actuators import thrusters
 from rovtrack.control import openloop, pid, sliding
 from rovtrack.control.gains import SlidingModeGains
 from rovtrack.ocean import currents, faults, sensors
@@ -27,6 +29,7 @@ MODULES = [
     "rovtrack.ocean.currents",
     "rovtrack.ocean.sensors",
     "rovtrack.ocean.faults",
+    "rovtrack.actuators.thrusters",
     "rovtrack.sim.layout",
 ]
 
@@ -35,14 +38,14 @@ def _blocks():
     for name in MODULES:
         module = importlib.import_module(name)
         for attr, value in vars(module).items():
-            if isinstance(value, Block):
+            if isinstance(value, (Block, Sized)):
                 yield name, attr, module, value
 
 
 @pytest.mark.parametrize(("name", "attr", "module", "block"), list(_blocks()))
 def test_module_constants_are_the_declared_offsets(name, attr, module, block):
-    """``PREFIX + NAME`` of every field is bound, to the field's offset (an unpacking in the
-    wrong order, or a hand-written offset, fails here)."""
+    """``PREFIX + NAME`` of every field is bound, to the field's offset (a ``Sized`` block's:
+    its index; an unpacking in the wrong order, or a hand-written offset, fails here)."""
     for constant, offset in block.constants().items():
         assert getattr(module, constant) == offset, f"{name}.{constant} ({attr})"
 
@@ -256,3 +259,32 @@ def test_an_unknown_disturbance_frame_is_an_error():
     force.frame = "Inertial"
     with pytest.raises(UnsupportedComponent, match="frame 'Inertial'"):
         pack([dataclasses.replace(loop, disturbance=force)])
+
+
+def test_allocation_and_thruster_dynamics_blocks():
+    """The allocation row of 3 thrusters on 4 DoF, read back by the laws' own offsets."""
+    m, n = 3, 4
+    pinv, matrix = _distinct(1.0, m * n).reshape(m, n), _distinct(2.0, n * m).reshape(n, m)
+    lower, upper = _distinct(-3.0, m), _distinct(4.0, m)
+    p = thrusters.pack_block(pinv, matrix, lower, upper)
+    at = thrusters.alloc_start.py_func
+    assert _read(p, at(thrusters.A_PINV, m, n), m * n) == pinv.ravel().tolist()
+    assert _read(p, at(thrusters.A_MATRIX, m, n), m * n) == matrix.ravel().tolist()
+    assert _read(p, at(thrusters.A_LOWER, m, n), m) == lower.tolist()
+    assert _read(p, at(thrusters.A_UPPER, m, n), m) == upper.tolist()
+    assert thrusters.dynamics_offset.py_func(m, n) == p.size == 2 * m * n + 2 * m
+
+    curve = thrusters.ThrustCurve((1100.0, 1500.0, 1900.0), (-30.0, 0.5, 40.0), 2.0, 0.9)
+    dyn = thrusters.ThrusterDynamics((0.1, 0.2, 0.3), (10.0, 20.0, 30.0), (1.0, 2.0, 3.0), curve)
+    d = dyn.pack()
+    start = thrusters.dynamics_start.py_func
+    assert d[start(thrusters.D_FLAG, m)] == 1.0
+    assert _read(d, start(thrusters.D_TIME_CONSTANT, m), m) == [0.1, 0.2, 0.3]
+    assert _read(d, start(thrusters.D_RATE_LIMIT, m), m) == [10.0, 20.0, 30.0]
+    assert _read(d, start(thrusters.D_DEADBAND, m), m) == [1.0, 2.0, 3.0]
+    c = d[start(thrusters.D_CURVE, m) :]
+    k = int(c[thrusters.CURVE_COUNT])
+    assert (k, c[thrusters.CURVE_RESOLUTION], c[thrusters.CURVE_SCALE]) == (3, 2.0, 0.9)
+    at_k = thrusters.curve_start.py_func
+    assert _read(c, at_k(thrusters.CURVE_COMMAND, k), k) == [1100.0, 1500.0, 1900.0]
+    assert _read(c, at_k(thrusters.CURVE_THRUST, k), k) == [-30.0, 0.5, 40.0]

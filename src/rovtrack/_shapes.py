@@ -82,3 +82,73 @@ class Block:
                 raise ValueError(f"{name}: expected {size} numbers, got {value.size}")
             out[self.offset[name] : self.offset[name] + size] = value
         return out
+
+
+class Sized:
+    """A block whose field sizes depend on a run: fields ``(name, coefficients)``, each size
+    ``c_1 d_1 + ... + c_k d_k + c_0`` in the dimensions ``dims = (d_1, ..., d_k)`` (e.g. a
+    vehicle's DoF ``n`` and thruster count ``m``), the fixed part ``c_0`` last.
+
+    :attr:`starts` holds, per coefficient, each field's start (and, last, the block's end)
+    as a tuple of ints: a module binds them to constants, and its one-line law evaluates
+    ``start = sum_d starts[d][i] dim_d + starts[-1][i]`` for field index ``i`` (numba freezes
+    the tuples, so a field's start costs a multiply-add per dimension, folded when the index
+    is a constant).
+    """
+
+    def __init__(
+        self, prefix: str, dims: tuple[str, ...], *fields: tuple[str, tuple[int, ...]]
+    ) -> None:
+        #: The module constants' prefix: field ``name`` is index ``PREFIX + NAME.upper()``.
+        self.prefix = prefix
+        self.dims = tuple(dims)
+        names = [name for name, _ in fields]
+        if len(set(names)) != len(names):
+            raise ValueError(f"a field declared twice in {names}")
+        self.names: tuple[str, ...] = tuple(names)
+        width = len(self.dims) + 1
+        starts = [[0] for _ in range(width)]
+        for name, coefficients in fields:
+            if len(coefficients) != width or any(int(c) != c or c < 0 for c in coefficients):
+                raise ValueError(f"field {name!r}: expected {width} counts, got {coefficients}")
+            for d in range(width):
+                starts[d].append(starts[d][-1] + int(coefficients[d]))
+        self.starts: tuple[tuple[int, ...], ...] = tuple(tuple(s) for s in starts)
+
+    def constants(self) -> dict[str, int]:
+        """``PREFIX + NAME.upper() -> index`` of every field: the names a module must bind."""
+        return {self.prefix + name.upper(): i for i, name in enumerate(self.names)}
+
+    def index(self, name: str) -> int:
+        """Field ``name``'s position (the law's first argument)."""
+        return self.names.index(name)
+
+    def start(self, i: int, *dims: int) -> int:
+        """Where field ``i`` starts (``i = len(names)``: the block's size) for ``dims``."""
+        if len(dims) != len(self.dims):
+            raise ValueError(f"expected the dimensions {self.dims}, got {dims}")
+        return sum(s[i] * d for s, d in zip(self.starts, dims, strict=False)) + self.starts[-1][i]
+
+    def columns(self, *dims: int) -> dict[str, slice]:
+        """``name -> slice`` of every field for ``dims``."""
+        o = [self.start(i, *dims) for i in range(len(self.names) + 1)]
+        return {name: slice(o[i], o[i + 1]) for i, name in enumerate(self.names)}
+
+    def size(self, *dims: int) -> int:
+        """Floats of the block for ``dims``."""
+        return self.start(len(self.names), *dims)
+
+    def pack(self, dims: tuple[int, ...], dtype=float, **values) -> np.ndarray:
+        """The block for ``dims`` from one value per field (see :meth:`Block.pack`)."""
+        cols = self.columns(*dims)
+        unknown, missing = set(values) - set(cols), set(cols) - set(values)
+        if unknown or missing:
+            raise ValueError(f"unknown fields {sorted(unknown)}, missing {sorted(missing)}")
+        out = np.empty(self.size(*dims), dtype=dtype)
+        for name, cut in cols.items():
+            value = np.ravel(np.asarray(values[name], dtype=dtype))
+            want = cut.stop - cut.start
+            if value.size != want:
+                raise ValueError(f"{name}: expected {want} numbers, got {value.size}")
+            out[cut] = value
+        return out

@@ -14,15 +14,72 @@ DoF and ``m`` its thruster count. Products are summed left to right.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
 from .._jit import law
+from .._shapes import Sized
 from ..vehicle.params import Vehicle
 
 PINV_CLIP_TAG, REDISTRIBUTED_TAG = 0, 1
+
+#: The allocation block of ``m`` thrusters on ``n`` DoF (sizes per ``m n``, per ``m``, fixed):
+#: ``pinv(B_T)`` (m x n, row-major), ``B_T`` (n x m, row-major), lower and upper limits (N).
+ALLOCATION = Sized(
+    "A_",
+    ("mn", "m"),
+    ("pinv", (1, 0, 0)),
+    ("matrix", (1, 0, 0)),
+    ("lower", (0, 1, 0)),
+    ("upper", (0, 1, 0)),
+)
+A_PINV, A_MATRIX, A_LOWER, A_UPPER, _A_END = range(len(ALLOCATION.names) + 1)
+_A_MN, _A_M, _A_1 = ALLOCATION.starts
+#: The thruster dynamics' block (:meth:`ThrusterDynamics.pack`; sizes per ``m``, fixed): a
+#: flag, ``T``, ``R``, ``d`` per thruster, then the thrust curve (its own block, or a 0).
+DYNAMICS = Sized(
+    "D_",
+    ("m",),
+    ("flag", (0, 1)),
+    ("time_constant", (1, 0)),
+    ("rate_limit", (1, 0)),
+    ("deadband", (1, 0)),
+)
+D_FLAG, D_TIME_CONSTANT, D_RATE_LIMIT, D_DEADBAND, D_CURVE = range(len(DYNAMICS.names) + 1)
+_D_M, _D_1 = DYNAMICS.starts
+#: A thrust curve's block of ``k`` points (:meth:`ThrustCurve.pack`): the point count, the
+#: command resolution, the scale, the commands, the thrusts.
+CURVE = Sized(
+    "CURVE_",
+    ("k",),
+    ("count", (0, 1)),
+    ("resolution", (0, 1)),
+    ("scale", (0, 1)),
+    ("command", (1, 0)),
+    ("thrust", (1, 0)),
+)
+CURVE_COUNT, CURVE_RESOLUTION, CURVE_SCALE, CURVE_COMMAND, CURVE_THRUST = range(len(CURVE.names))
+_C_K, _C_1 = CURVE.starts
+
+
+@law(inline="ir")
+def alloc_start(i, m, n):
+    """Where field ``i`` (``A_*``; ``len(ALLOCATION.names)``: the block's end) starts."""
+    return _A_MN[i] * (m * n) + _A_M[i] * m + _A_1[i]
+
+
+@law(inline="ir")
+def dynamics_start(i, m):
+    """Where field ``i`` (``D_*``; ``D_CURVE``: the thrust curve) starts in the dynamics block."""
+    return _D_M[i] * m + _D_1[i]
+
+
+@law(inline="ir")
+def curve_start(i, k):
+    """Where field ``i`` (``CURVE_*``) starts in a ``k``-point thrust curve's block."""
+    return _C_K[i] * k + _C_1[i]
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -32,24 +89,27 @@ def _frozen(a: np.ndarray) -> np.ndarray:
 
 
 def pack_block(pinv: np.ndarray, matrix: np.ndarray, lower, upper) -> np.ndarray:
-    """The allocation block: ``pinv`` (m x n), ``B_T`` (n x m), lower (m), upper (m)."""
-    return np.concatenate([pinv.ravel(), matrix.ravel(), lower, upper])
+    """The allocation block (:data:`ALLOCATION`): ``pinv`` (m x n), ``B_T`` (n x m), lower
+    (m), upper (m)."""
+    n, m = matrix.shape
+    return ALLOCATION.pack((m * n, m), pinv=pinv, matrix=matrix, lower=lower, upper=upper)
 
 
 @law(inline="ir")
 def pseudo_inverse_thrusts(p, m, n, tau, u_cmd):
     """``u_cmd = pinv(B_T) tau``, each row summed left to right."""
+    o = alloc_start(A_PINV, m, n)
     for j in range(m):
-        a = p[n * j] * tau[0]
+        a = p[o + n * j] * tau[0]
         for i in range(1, n):
-            a = a + p[n * j + i] * tau[i]
+            a = a + p[o + n * j + i] * tau[i]
         u_cmd[j] = a
 
 
 @law(inline="ir")
 def apply(p, m, n, u, tau_T):
     """``tau_T = B_T u``, each row summed left to right."""
-    b = m * n
+    b = alloc_start(A_MATRIX, m, n)
     for i in range(n):
         a = p[b + i * m] * u[0]
         for j in range(1, m):
@@ -60,8 +120,8 @@ def apply(p, m, n, u, tau_T):
 @law(inline="llvm")
 def saturate_and_apply(p, m, n, u, sat, tau_T):
     """Clip ``u`` into the limits in place, flag saturated thrusters, ``tau_T = B_T u``."""
-    lo = 2 * m * n
-    hi = lo + m
+    lo = alloc_start(A_LOWER, m, n)
+    hi = alloc_start(A_UPPER, m, n)
     for j in range(m):
         a = u[j]
         a = a if a >= p[lo + j] else p[lo + j]
@@ -73,8 +133,9 @@ def saturate_and_apply(p, m, n, u, sat, tau_T):
 
 @law(inline="ir")
 def dynamics_offset(m, n):
-    """Where the thruster-dynamics block starts in a run's allocation row (after the limits)."""
-    return 2 * m * n + 2 * m
+    """Where the thruster-dynamics block starts in a run's allocation row (after the limits;
+    self-contained, so that its Python source runs while a batch is packed)."""
+    return _A_MN[_A_END] * (m * n) + _A_M[_A_END] * m + _A_1[_A_END]
 
 
 @law(inline="llvm")
@@ -83,9 +144,9 @@ def curve_thrust(p, c, u):
     ``p[c:]`` (``ThrusterDynamics.pack``): the command ``u`` maps to on the curve (its inverse;
     on a flat stretch, its first command), rounded to the command resolution and clipped to the
     curve's range, then the curve's thrust at that command times ``scale``."""
-    k = int(p[c])
-    resolution, scale = p[c + 1], p[c + 2]
-    cmd, thr = c + 3, c + 3 + k
+    k = int(p[c + CURVE_COUNT])
+    resolution, scale = p[c + CURVE_RESOLUTION], p[c + CURVE_SCALE]
+    cmd, thr = c + curve_start(CURVE_COMMAND, k), c + curve_start(CURVE_THRUST, k)
     if u <= p[thr]:
         command = p[cmd]
     elif u >= p[thr + k - 1]:
@@ -125,15 +186,15 @@ def respond(p, m, n, dt, u, state, force, now):
     rate limit does not bind).
     """
     a = dynamics_offset(m, n)
-    curve = a + 1 + 3 * m
+    curve = a + dynamics_start(D_CURVE, m)
     for j in range(m):
-        T = p[a + 1 + j]
-        R = p[a + 1 + m + j]
-        d = p[a + 1 + 2 * m + j]
+        T = p[a + dynamics_start(D_TIME_CONSTANT, m) + j]
+        R = p[a + dynamics_start(D_RATE_LIMIT, m) + j]
+        d = p[a + dynamics_start(D_DEADBAND, m) + j]
         target = u[j]
         if d > 0.0 and abs(target) < d:
             target = 0.0
-        if p[curve] > 0.0:
+        if p[curve + CURVE_COUNT] > 0.0:
             target = curve_thrust(p, curve, target)
         start = state[j]
         now[j] = start if (T > 0.0 or R > 0.0) else target
@@ -177,9 +238,9 @@ def redistribute(p, table, m, n, tau, u, free, tau_r):
     holds them, ``m n`` floats per free-set mask; bit j of the mask: thruster j free); at most
     m rounds. ``free`` (m bools) and ``tau_r`` (n floats) are scratch.
     """
-    b = m * n
-    lo = 2 * m * n
-    hi = lo + m
+    b = alloc_start(A_MATRIX, m, n)
+    lo = alloc_start(A_LOWER, m, n)
+    hi = alloc_start(A_UPPER, m, n)
     mask = (1 << m) - 1
     for j in range(m):
         free[j] = True
@@ -314,6 +375,20 @@ class PseudoInverseClipAllocator:
             raise ValueError(f"tau_c has shape {tau.shape}; this B_T needs ({self.config.dof},)")
         return tau
 
+    def on_matrix(self, matrix: np.ndarray, removed: list[int]) -> PseudoInverseClipAllocator:
+        """This allocator's kind on ``B_T = matrix`` (an aware fault allocation's,
+        ``ocean.faults``), asking the ``removed`` thrusters for exactly nothing (``pinv`` leaves
+        ~1e-13 in their rows, of the pseudo-inverse and of a redistributed table's)."""
+        aware = type(self)(replace(self.config, matrix=matrix))
+        pinv = aware.config.pseudo_inverse()
+        pinv[removed] = 0.0
+        aware.block = pack_block(pinv, matrix, aware.config.lower, aware.config.upper)
+        if aware.table.size > 1:
+            table = aware.table.reshape(-1, matrix.shape[1], matrix.shape[0]).copy()
+            table[:, removed] = 0.0
+            aware.table = table.ravel()
+        return aware
+
     def allocate(self, tau_c: np.ndarray) -> Allocation:
         """Allocate ``tau_c`` (dof,); see :class:`Allocation`."""
         u_cmd, u, sat, tau = self._outputs()
@@ -435,7 +510,14 @@ class ThrusterDynamics:
         """The dynamics block: a flag (1), T, R, d per thruster, then the curve
         (:meth:`ThrustCurve.pack`, or a 0 when there is none)."""
         curve = self.curve.pack() if self.curve is not None else np.zeros(1)
-        return np.concatenate([[1.0], self.time_constant, self.rate_limit, self.deadband, curve])
+        head = DYNAMICS.pack(
+            (len(self.time_constant),),
+            flag=1.0,
+            time_constant=self.time_constant,
+            rate_limit=self.rate_limit,
+            deadband=self.deadband,
+        )
+        return np.concatenate([head, curve])
 
 
 @dataclass(frozen=True)
@@ -480,5 +562,11 @@ class ThrustCurve:
 
     def pack(self) -> np.ndarray:
         """The curve's block: point count, resolution, scale, commands, thrusts."""
-        k = len(self.command)
-        return np.concatenate([[k, self.resolution, self.scale], self.command, self.thrust])
+        return CURVE.pack(
+            (len(self.command),),
+            count=len(self.command),
+            resolution=self.resolution,
+            scale=self.scale,
+            command=self.command,
+            thrust=self.thrust,
+        )

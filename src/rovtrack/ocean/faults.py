@@ -22,7 +22,7 @@ stuck force (6)].
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -142,24 +142,8 @@ class ThrusterFaults:
         out = []
         for step in self.epochs(dt):
             matrix, stuck = self.matrix_at(allocator.config.matrix, step, dt)
-            out.append((step, _allocator_on(allocator, matrix, self.removed(step, dt)), stuck))
+            out.append((step, allocator.on_matrix(matrix, self.removed(step, dt)), stuck))
         return out
-
-
-def _allocator_on(allocator, matrix: np.ndarray, removed: list[int]):
-    """``allocator``'s kind on ``B_T = matrix``, the ``removed`` thrusters' rows of its
-    pseudo-inverses zeroed (``pinv`` leaves ~1e-13 there)."""
-    from ..actuators.thrusters import pack_block
-
-    aware = type(allocator)(replace(allocator.config, matrix=matrix))
-    pinv = aware.config.pseudo_inverse()
-    pinv[removed] = 0.0
-    aware.block = pack_block(pinv, matrix, aware.config.lower, aware.config.upper)
-    if aware.table.size > 1:
-        table = aware.table.reshape(-1, matrix.shape[1], matrix.shape[0]).copy()
-        table[:, removed] = 0.0
-        aware.table = table.ravel()
-    return aware
 
 
 def no_faults() -> np.ndarray:

@@ -16,8 +16,8 @@ from typing import NamedTuple
 import numpy as np
 
 from .._jit import law
-from .._shapes import Block
-from ..actuators.thrusters import PINV_CLIP_TAG, dynamics_offset
+from .._shapes import Block, Sized
+from ..actuators.thrusters import D_FLAG, PINV_CLIP_TAG, dynamics_offset
 from ..control import pid, sliding
 from ..control.sliding import DSMC_TAG, NDO_STDSMC_TAG, STDSMC_TAG
 from ..metrics import A_THRUSTERS
@@ -76,9 +76,11 @@ FINAL_SIZE = 2 * MAX_DOF + 1
 #: Divergence reasons (``step.divergence_reason``): what left the envelope.
 OK, NONFINITE_STATE, SPEED, RATE, DISTANCE, PITCH, NONFINITE_COMMAND, NONFINITE_FORCE = range(8)
 
-# -- a logged row: (name, size) with the size per DoF, per thruster and fixed -------------------
+# -- a logged row: (name, size per DoF n, per thruster m, fixed) -------------------------------
 _PER_DOF, _PER_THRUSTER = (1, 0, 0), (0, 1, 0)
-SERIES: tuple[tuple[str, tuple[int, int, int]], ...] = (
+SERIES = Sized(
+    "S_",
+    ("n", "m"),
     ("eta", _PER_DOF),
     ("nu", _PER_DOF),
     ("eta_d", _PER_DOF),
@@ -97,7 +99,7 @@ SERIES: tuple[tuple[str, tuple[int, int, int]], ...] = (
     ("nu_meas", _PER_DOF),
     ("current", (0, 0, 3)),
 )
-SERIES_NAMES: tuple[str, ...] = tuple(name for name, _ in SERIES)
+SERIES_NAMES: tuple[str, ...] = SERIES.names
 #: Index of each series in :data:`SERIES` (``series_column``'s first argument).
 (
     S_ETA,
@@ -117,38 +119,27 @@ SERIES_NAMES: tuple[str, ...] = tuple(name for name, _ in SERIES)
     S_ETA_MEAS,
     S_NU_MEAS,
     S_CURRENT,
-) = range(len(SERIES))
-
-
-def _cumulative(sizes) -> tuple[tuple[int, ...], tuple[int, ...], tuple[int, ...]]:
-    """Each column's start as ``a n + b m + c`` (the last entry: the row width)."""
-    a, b, c = [0], [0], [0]
-    for per_n, per_m, fixed in sizes:
-        a.append(a[-1] + per_n)
-        b.append(b[-1] + per_m)
-        c.append(c[-1] + fixed)
-    return tuple(a), tuple(b), tuple(c)
-
-
-_START_N, _START_M, _START_C = _cumulative(size for _, size in SERIES)
+) = range(len(SERIES.names))
+_START_N, _START_M, _START_1 = SERIES.starts
+_ROW_END = len(SERIES.names)
 
 
 @law(inline="ir")
 def series_column(i, n, m):
     """Where series ``i`` (``S_*``) starts in a logged row of an ``n``-DoF, ``m``-thruster run
-    (``i = len(SERIES)``: the row's width)."""
-    return _START_N[i] * n + _START_M[i] * m + _START_C[i]
+    (``i = len(SERIES.names)``: the row's width)."""
+    return _START_N[i] * n + _START_M[i] * m + _START_1[i]
 
 
 def series_columns(n: int, m: int) -> dict[str, slice]:
-    """The logged row's columns as ``name -> slice``."""
-    o = [series_column.py_func(i, n, m) for i in range(len(SERIES) + 1)]
+    """The logged row's columns as ``name -> slice`` (the law's source, run as Python)."""
+    o = [series_column.py_func(i, n, m) for i in range(_ROW_END + 1)]
     return {name: slice(o[i], o[i + 1]) for i, name in enumerate(SERIES_NAMES)}
 
 
 def series_width(n: int, m: int) -> int:
     """Floats of one logged row."""
-    return series_column.py_func(len(SERIES), n, m)
+    return series_column.py_func(_ROW_END, n, m)
 
 
 class RunModel(NamedTuple):
@@ -365,17 +356,20 @@ class Markers(NamedTuple):
     redistributing: bool | None
 
 
+def _has_dynamics(packed: PackedBatch, r: int) -> bool:
+    """Whether run ``r`` has thruster dynamics (the flag of its dynamics block)."""
+    m, n = int(packed.ints[r, I_THRUSTERS]), int(packed.ints[r, I_DOF])
+    return packed.alloc[r, dynamics_offset.py_func(m, n) + D_FLAG] != 0.0
+
+
 def markers(packed: PackedBatch) -> Markers:
     """The :class:`Markers` of a launch of ``packed``'s runs."""
-    ints, env, alloc = packed.ints, packed.env, packed.alloc
+    ints, env = packed.ints, packed.env
     ocean = (
         np.any(env[:, ENV_CURRENT + currents.C_KIND] != currents.NONE_TAG)
         or np.any(env[:, ENV_SENSORS + sensors.S_ON] != 0.0)
         or np.any(env[:, ENV_FAULTS + faults.F_COUNT] > 0.0)
-        or any(
-            alloc[r, dynamics_offset.py_func(int(ints[r, I_THRUSTERS]), int(ints[r, I_DOF]))] != 0.0
-            for r in range(ints.shape[0])
-        )
+        or any(_has_dynamics(packed, r) for r in range(ints.shape[0]))
     )
     found = (
         np.any(ints[:, I_PLANT] == dof6.TAG),

@@ -47,7 +47,7 @@ import math
 import numpy as np
 
 from .._jit import law
-from ..actuators.thrusters import apply, dynamics_offset, respond, saturate_and_apply
+from ..actuators.thrusters import D_FLAG, apply, dynamics_offset, respond, saturate_and_apply
 from ..ocean import currents, faults, sensors
 from . import dispatch
 from .axes import controlled_axis, gather_controlled
@@ -217,7 +217,7 @@ def actuate(mode, k, ints, sim, alloc, table, env, x, th, ocean, redistributing)
                 x[X_TAU_R],
             )
     delivered = False
-    if ocean is not None and alloc[dynamics_offset(m, n)] != 0.0:  # thruster dynamics
+    if ocean is not None and alloc[dynamics_offset(m, n) + D_FLAG] != 0.0:  # thruster dynamics
         respond(alloc, m, n, sim[F_DT], u, th[T_STATE], th[T_FORCE], th[T_NOW])
         delivered = True
     else:
