@@ -100,28 +100,37 @@ def record(k, has_estimate, log_every, ref, series, ints, nominal, x, th, acc):
 @law(inline="llvm")
 def log_row(n, m, ref, k, series, r, x, th):
     """Write step ``k``'s logged values into row ``r`` of ``series`` (``layout.SERIES``)."""
+    eta, nu = series_column(S_ETA, n, m), series_column(S_NU, n, m)
+    eta_d, eta_d_dot = series_column(S_ETA_D, n, m), series_column(S_ETA_D_DOT, n, m)
+    error, tau_c = series_column(S_ERROR, n, m), series_column(S_TAU_C, n, m)
+    tau_t, tau_d = series_column(S_TAU_T, n, m), series_column(S_TAU_D, n, m)
+    tau_l, tau_hat_l = series_column(S_TAU_L, n, m), series_column(S_TAU_HAT_L, n, m)
+    u_cmd, u = series_column(S_U_CMD, n, m), series_column(S_U, n, m)
+    saturated, u_del = series_column(S_SATURATED, n, m), series_column(S_U_DEL, n, m)
+    eta_meas, nu_meas = series_column(S_ETA_MEAS, n, m), series_column(S_NU_MEAS, n, m)
+    current = series_column(S_CURRENT, n, m)
     for i in range(n):
-        series[r, series_column(S_ETA, n, m) + i] = x[X_ETA, i]
-        series[r, series_column(S_NU, n, m) + i] = x[X_NU, i]
-        series[r, series_column(S_ETA_D, n, m) + i] = 0.0
-        series[r, series_column(S_ETA_D_DOT, n, m) + i] = 0.0
-        series[r, series_column(S_ERROR, n, m) + i] = x[X_ERROR, i]
-        series[r, series_column(S_TAU_C, n, m) + i] = x[X_TAU_REQ, i]
-        series[r, series_column(S_TAU_T, n, m) + i] = x[X_TAU_T, i]
-        series[r, series_column(S_TAU_D, n, m) + i] = x[X_TAU_D, i]
+        series[r, eta + i] = x[X_ETA, i]
+        series[r, nu + i] = x[X_NU, i]
+        series[r, eta_d + i] = 0.0
+        series[r, eta_d_dot + i] = 0.0
+        series[r, error + i] = x[X_ERROR, i]
+        series[r, tau_c + i] = x[X_TAU_REQ, i]
+        series[r, tau_t + i] = x[X_TAU_T, i]
+        series[r, tau_d + i] = x[X_TAU_D, i]
     for i in range(CONTROLLED):
         a = controlled_axis(n, i)
-        series[r, series_column(S_ETA_D, n, m) + a] = ref[k, i]
-        series[r, series_column(S_ETA_D_DOT, n, m) + a] = ref[k, CONTROLLED + i]
-        series[r, series_column(S_TAU_L, n, m) + i] = x[X_TAU_L, i]
-        series[r, series_column(S_TAU_HAT_L, n, m) + i] = x[X_EST, i]
+        series[r, eta_d + a] = ref[k, i]
+        series[r, eta_d_dot + a] = ref[k, CONTROLLED + i]
+        series[r, tau_l + i] = x[X_TAU_L, i]
+        series[r, tau_hat_l + i] = x[X_EST, i]
     for j in range(m):
-        series[r, series_column(S_U_CMD, n, m) + j] = th[T_CMD, j]
-        series[r, series_column(S_U, n, m) + j] = th[T_U, j]
-        series[r, series_column(S_SATURATED, n, m) + j] = 1.0 if th[T_SAT, j] != 0.0 else 0.0
-        series[r, series_column(S_U_DEL, n, m) + j] = th[T_NOW, j]
+        series[r, u_cmd + j] = th[T_CMD, j]
+        series[r, u + j] = th[T_U, j]
+        series[r, saturated + j] = 1.0 if th[T_SAT, j] != 0.0 else 0.0
+        series[r, u_del + j] = th[T_NOW, j]
     for i in range(n):
-        series[r, series_column(S_ETA_MEAS, n, m) + i] = x[X_ETA_M, i]
-        series[r, series_column(S_NU_MEAS, n, m) + i] = x[X_NU_M, i]
+        series[r, eta_meas + i] = x[X_ETA_M, i]
+        series[r, nu_meas + i] = x[X_NU_M, i]
     for i in range(3):
-        series[r, series_column(S_CURRENT, n, m) + i] = x[X_CUR0, i]
+        series[r, current + i] = x[X_CUR0, i]

@@ -154,8 +154,7 @@ def actuate(mode, k, ints, sim, alloc, table, env, x, th, ocean, redistributing)
     (scattered into the controlled axes of ``X_TAU_REQ``), a full ``X_TAU_REQ``, or thrusts
     ``T_DIRECT``. Leaves ``T_CMD``, ``T_U``, ``T_SAT``, the delivered thrusts ``T_FORCE`` (the
     step's mean) and ``T_NOW`` (at the step's start; thruster dynamics, then faults),
-    ``tau_T = B_T`` times the step's mean, and its controlled
-    components ``X_TAU_T4``. An aware allocation (``faults``) allocates with its epoch's block.
+    ``tau_T = B_T`` times the step's mean, and its controlled components ``X_TAU_T4``.
     """
     n = ints[I_DOF]
     m = ints[I_THRUSTERS]
@@ -171,51 +170,76 @@ def actuate(mode, k, ints, sim, alloc, table, env, x, th, ocean, redistributing)
     for i in range(n):
         if not math.isfinite(tau_req[i]):
             return NONFINITE_COMMAND
-    u = th[T_U]
     if mode == dispatch.MODE_THRUST:
         for j in range(m):
             if not math.isfinite(th[T_DIRECT, j]):
                 return NONFINITE_COMMAND
             th[T_CMD, j] = th[T_DIRECT, j]
-            u[j] = th[T_DIRECT, j]
-        saturate_and_apply(alloc, m, n, u, th[T_SAT], x[X_TAU_T])
+            th[T_U, j] = th[T_DIRECT, j]
+        saturate_and_apply(alloc, m, n, th[T_U], th[T_SAT], x[X_TAU_T])
     else:
-        fault = env[ENV_FAULTS:]
-        e = -1 if ocean is None else faults.epoch(fault, k)
-        if ocean is None or e < 0:
-            dispatch.allocate(
-                redistributing,
-                ints[I_ALLOC],
-                alloc,
-                table,
-                m,
-                n,
-                tau_req,
-                th[T_CMD],
-                u,
-                th[T_SAT],
-                x[X_TAU_T],
-                th[T_FREE],
-                x[X_TAU_R],
-            )
-        else:  # aware of the faults: this epoch's allocation, the stuck force taken off
-            for i in range(n):
-                x[X_TAU_A, i] = tau_req[i] - fault[e + faults.EPOCH_STUCK + i]
-            dispatch.allocate(
-                redistributing,
-                ints[I_ALLOC],
-                alloc[int(fault[e + faults.EPOCH_ALLOC]) :],
-                table[int(fault[e + faults.EPOCH_TABLE]) :],
-                m,
-                n,
-                x[X_TAU_A],
-                th[T_CMD],
-                u,
-                th[T_SAT],
-                x[X_TAU_T],
-                th[T_FREE],
-                x[X_TAU_R],
-            )
+        allocate(k, ints, alloc, table, env, x, th, ocean, redistributing)
+    deliver(k, ints, sim, alloc, env, x, th, ocean)
+    for i in range(CONTROLLED):
+        x[X_TAU_T4, i] = x[X_TAU_T, controlled_axis(n, i)]
+    return OK
+
+
+@law(inline="llvm")
+def allocate(k, ints, alloc, table, env, x, th, ocean, redistributing):
+    """Allocate ``X_TAU_REQ`` over the thrusters (``T_CMD``, ``T_U``, ``T_SAT``, ``X_TAU_T``).
+
+    An aware allocation (``faults``) allocates, from its first fault's step on, with its
+    epoch's block and table, the stuck thrusters' known force taken off (``X_TAU_A``).
+    """
+    n = ints[I_DOF]
+    m = ints[I_THRUSTERS]
+    fault = env[ENV_FAULTS:]
+    e = -1 if ocean is None else faults.epoch(fault, k)
+    if ocean is None or e < 0:
+        dispatch.allocate(
+            redistributing,
+            ints[I_ALLOC],
+            alloc,
+            table,
+            m,
+            n,
+            x[X_TAU_REQ],
+            th[T_CMD],
+            th[T_U],
+            th[T_SAT],
+            x[X_TAU_T],
+            th[T_FREE],
+            x[X_TAU_R],
+        )
+        return
+    for i in range(n):
+        x[X_TAU_A, i] = x[X_TAU_REQ, i] - fault[e + faults.EPOCH_STUCK + i]
+    dispatch.allocate(
+        redistributing,
+        ints[I_ALLOC],
+        alloc[int(fault[e + faults.EPOCH_ALLOC]) :],
+        table[int(fault[e + faults.EPOCH_TABLE]) :],
+        m,
+        n,
+        x[X_TAU_A],
+        th[T_CMD],
+        th[T_U],
+        th[T_SAT],
+        x[X_TAU_T],
+        th[T_FREE],
+        x[X_TAU_R],
+    )
+
+
+@law(inline="llvm")
+def deliver(k, ints, sim, alloc, env, x, th, ocean):
+    """What the thrusters deliver of the saturated ``T_U``: ``T_FORCE`` (the step's mean) and
+    ``T_NOW`` (at its start), through the thruster dynamics and then the faults (when the run
+    has them; ``tau_T`` is then recomputed from ``T_FORCE``)."""
+    n = ints[I_DOF]
+    m = ints[I_THRUSTERS]
+    u = th[T_U]
     delivered = False
     if ocean is not None and alloc[dynamics_offset(m, n) + D_FLAG] != 0.0:  # thruster dynamics
         respond(alloc, m, n, sim[F_DT], u, th[T_STATE], th[T_FORCE], th[T_NOW])
@@ -229,9 +253,6 @@ def actuate(mode, k, ints, sim, alloc, table, env, x, th, ocean, redistributing)
         delivered = True
     if delivered:
         apply(alloc, m, n, th[T_FORCE], x[X_TAU_T])
-    for i in range(CONTROLLED):
-        x[X_TAU_T4, i] = x[X_TAU_T, controlled_axis(n, i)]
-    return OK
 
 
 @law(inline="llvm")
