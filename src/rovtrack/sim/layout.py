@@ -5,8 +5,11 @@ disturbances, the limits) and advanced in a :class:`Workspace` (its state and sc
 allocated once per run). Both are ``NamedTuple`` s of arrays, which numba passes to compiled
 code and caches; they are defined here, in an importable module, so that it can.
 
-Every block is declared once (:class:`~rovtrack._shapes.Block`, or :data:`SERIES` for the
-logged row, whose columns are sized by the vehicle's DoF ``n`` and thruster count ``m``).
+Every block is declared once, as an ordered list of named fields: a
+:class:`~rovtrack._shapes.Block` (the header :data:`INTS`, the floats :data:`SIM`, the
+environment row :data:`ENV`, the workspace rows :data:`ROWS` and :data:`THRUSTS`) or, for the
+logged row whose columns are sized by the vehicle's DoF ``n`` and thruster count ``m``, a
+:class:`~rovtrack._shapes.Sized` (:data:`SERIES`).
 """
 
 from __future__ import annotations
