@@ -119,3 +119,45 @@ def test_time_series_files_hold_exactly_the_logged_values(write_scenario, tmp_pa
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"  # the run path stays free of pandas' import cost
+
+
+def _rovtrack(*args: str):
+    import subprocess
+    import sys
+
+    return subprocess.run(
+        [sys.executable, "-m", "rovtrack.cli", *args], capture_output=True, text=True
+    )
+
+
+def test_usage_errors_are_one_line_with_status_2():
+    """click's usage errors (a bad value, a missing option, an unknown option or command) are
+    one ``rovtrack: error:`` line naming the option, in a real process and at any width."""
+    cases = {
+        ("mc", "scenario-b", "--runs", "abc"): "'--runs'",
+        ("tune", "scenario-b"): "'--controller'",
+        ("reproduce", "--realistic-runs", "0"): "'--realistic-runs'",
+        ("run", "scenario-b", "--no-such-option"): "--no-such-option",
+        ("no-such-command",): "no-such-command",
+        ("run",): "scenario",
+    }
+    for args, named in cases.items():
+        done = _rovtrack(*args)
+        lines = done.stderr.splitlines()
+        assert done.returncode == 2, (args, done.stderr)
+        assert len(lines) == 1 and lines[0].startswith("rovtrack: error: "), (args, lines)
+        assert named in lines[0] and "--help" in lines[0], (args, lines)
+        assert done.stdout == "", args
+
+
+def test_usage_errors_are_one_line_in_the_test_runner_too():
+    result = CliRunner().invoke(app, ["mc", "scenario-b", "--runs", "abc"])
+    assert result.exit_code == 2
+    assert result.output.strip().count("\n") == 0 and "rovtrack: error:" in result.output
+
+
+def test_help_and_version_still_exit_0():
+    for args in (("--help",), ("run", "--help"), ("--version",)):
+        done = _rovtrack(*args)
+        assert done.returncode == 0 and done.stderr == "", args
+        assert done.stdout.strip(), args

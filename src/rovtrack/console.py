@@ -8,13 +8,16 @@ diverged; 1 any other error. Lines never wrap, at any terminal width.
 from __future__ import annotations
 
 import atexit
+import sys
 import warnings
 from contextlib import contextmanager
 
 import typer
 from rich.console import Console
+from typer._click.exceptions import ClickException, UsageError  # typer vendors click
+from typer.core import TyperGroup
 
-from .errors import RovtrackError, ScenarioError, SimulationDiverged
+from .errors import RovtrackError, ScenarioError, SimulationDiverged, one_line
 
 out = Console(soft_wrap=True)  # one message = one line, at any terminal width
 err = Console(stderr=True, soft_wrap=True)
@@ -60,6 +63,41 @@ def fail(message: str, status: int = EXIT_BAD_INPUT):
     """Print ``rovtrack: error: message`` (one line) and exit with ``status``."""
     err.print(f"rovtrack: error: {message}", markup=False, highlight=False, soft_wrap=True)
     raise typer.Exit(status)
+
+
+class OneLineErrors(TyperGroup):
+    """The ``rovtrack`` app's command group: a usage error is one line, like every other error.
+
+    click prints a usage error (``--runs abc``, a missing option, an unknown one) as the
+    command's usage, a hint and the message on three or more lines; here it is
+    ``rovtrack: error: <message> (rovtrack mc --help)`` on one line, exit status 2. ``--help``
+    and every other exit status are click's.
+    """
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        try:
+            status = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        except typer.Abort:
+            note("aborted")
+            sys.exit(1)
+        except UsageError as exc:
+            usage(exc.format_message(), exc.ctx.command_path if exc.ctx else None)
+            sys.exit(EXIT_BAD_INPUT)
+        except ClickException as exc:
+            err.print(one_line(f"rovtrack: error: {exc.format_message()}"), **_PLAIN)
+            sys.exit(exc.exit_code)
+        sys.exit(status if isinstance(status, int) else 0)
+
+
+_PLAIN = {"markup": False, "highlight": False, "soft_wrap": True}
+
+
+def usage(message: str, command: str | None = None) -> None:
+    """One line for a usage error: the message, and where to read the command's help."""
+    where = f" (see: {command} --help)" if command else ""
+    err.print(one_line(f"rovtrack: error: {' '.join(message.split())}{where}"), **_PLAIN)
 
 
 def note(message: str) -> None:

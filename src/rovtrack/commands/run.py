@@ -1,0 +1,133 @@
+"""``rovtrack run``, ``check``, ``vehicle`` and ``scenarios``: one scenario, one vehicle."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..console import check_choice, errors, out
+from .options import TIMESERIES_FORMATS, EngineOpt, FormatOpt, ScenarioArg, engine_names
+
+ControllerOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--controller",
+        help="Controller kind: dsmc, stdsmc, ndo-stdsmc, pid, ndo-pid, fl-pid or open-loop; "
+        "default: the kind of the file's [controller] table. The file's gains apply only "
+        "when it names the same kind.",
+    ),
+]
+McSeedOpt = Annotated[
+    int | None,
+    typer.Option("--mc-seed", help="Monte Carlo campaign seed (default: the file's `seed`)."),
+]
+McIndexOpt = Annotated[
+    int | None,
+    typer.Option(
+        "--mc-index",
+        help="Run number I of the campaign `rovtrack mc --seed S`: same plant, disturbances "
+        "and initial state as its row I (docs/montecarlo.md).",
+    ),
+]
+
+
+def run(
+    scenario: ScenarioArg,
+    out_dir: Annotated[
+        Path | None,
+        typer.Option("--out", help="Output directory. Default: results/<scenario>/<controller>."),
+    ] = None,
+    controller: ControllerOpt = None,
+    engine: EngineOpt = None,
+    timeseries_format: FormatOpt = "parquet",
+    mc_seed: McSeedOpt = None,
+    mc_index: McIndexOpt = None,
+) -> None:
+    """Simulate one scenario; write its metrics and time series.
+
+    Writes DIR/metrics.json, DIR/timeseries.parquet (or .csv; one row per step), DIR/run.json
+    and DIR/scenario.toml.
+    """
+    from ..control.registry import CONTROLLERS
+    from ..runs import default_run_dir, prepare_run, run_scenario, save_run
+    from ..scenario import load_scenario
+
+    check_choice(controller, list(CONTROLLERS), "--controller")
+    check_choice(engine, engine_names(), "--engine")
+    check_choice(timeseries_format, TIMESERIES_FORMATS, "--format")
+    with errors("interrupted (Ctrl-C); nothing was written"):
+        sc = load_scenario(scenario)
+        target = out_dir or default_run_dir(sc, controller)
+        with prepare_run(sc, target) as stage:  # memory and --out checked before simulating
+            if mc_seed is None and mc_index is None:
+                done = run_scenario(sc, controller, engine)
+            else:
+                from ..montecarlo.commands import monte_carlo_run
+
+                done = monte_carlo_run(sc, controller, engine, mc_seed, mc_index)
+            save_run(done, target, timeseries_format, stage)
+    rmse = done.metrics["rmse"]
+    out.print(
+        f"{sc.name} / {done.controller}: RMSE x {rmse['x']:.5f} m, y {rmse['y']:.5f} m, "
+        f"z {rmse['z']:.5f} m, psi {rmse['psi']:.5f} rad -> {target}"
+    )
+
+
+def check(scenario: ScenarioArg) -> None:
+    """Validate a scenario file without running it."""
+    from ..budget import check_run_budget, size
+    from ..scenario import load_scenario
+
+    with errors():
+        sc = load_scenario(scenario)
+        budget = check_run_budget(sc)  # refuses a run that cannot fit in memory
+    ocean = [k for k in ("actuators", "current", "sensors", "faults") if k in sc.ocean_summary()]
+    out.print(
+        f"{sc.source}: ok — {sc.name}, {sc.steps} steps of {sc.dt} s "
+        f"(time series {size(budget.timeseries_bytes)}, about {size(budget.peak_bytes)} of "
+        f"memory), trajectory "
+        f"{sc.trajectory.kind}, {len(sc.disturbances)} disturbance(s), "
+        f"controller {sc.controller_kind}"
+        + (f", ocean effects: {', '.join(ocean)}" if ocean else ""),
+        markup=False,
+        highlight=False,
+    )
+
+
+def vehicle(
+    name: Annotated[
+        str,
+        typer.Argument(
+            help="A vehicle preset (haima, haima-6dof, rexrov, bluerov2-heavy, ...) "
+            "or a vehicle file.",
+            show_default=False,
+        ),
+    ],
+    as_json: Annotated[bool, typer.Option("--json", help="Print the numbers as JSON.")] = False,
+) -> None:
+    """Show a vehicle's model, thrusters and hydrostatics.
+
+    M, B_T, thrust limits, W - B, metacentric heights, roll and pitch periods.
+    """
+    import json
+
+    from ..vehicle.loader import load_vehicle
+    from ..vehicle_info import format_summary, vehicle_summary
+
+    with errors():
+        info = vehicle_summary(load_vehicle(name))
+    if as_json:
+        typer.echo(json.dumps(info, indent=2))
+        return
+    for line in format_summary(info):
+        out.print(line, markup=False, highlight=False)
+
+
+def scenarios() -> None:
+    """List the built-in scenario files and where they are."""
+    from ..scenario import builtin_path, builtin_scenarios
+
+    for name in builtin_scenarios():
+        out.print(f"{name}\t{builtin_path(name)}", highlight=False)
