@@ -101,14 +101,14 @@ def test_unusable_vehicle_file(tmp_path, monkeypatch, what):
         (tmp_path / name).mkdir()
     elif what == "unreadable":
         write(tmp_path, VEHICLE.read_text(), name)
-        real_open = open
+        real_open = os.open
 
         def deny(path, *args, **kwargs):
             if str(path).endswith(name):
                 raise PermissionError(13, "Permission denied", str(path))
             return real_open(path, *args, **kwargs)
 
-        monkeypatch.setattr("builtins.open", deny)
+        monkeypatch.setattr("os.open", deny)
     else:
         name = "a\\u0000b"  # TOML escape: a NUL in the file name
     file = write(tmp_path, SHORT_B.replace('preset = "haima"', f'file = "{name}"'))
@@ -121,6 +121,22 @@ def test_scenario_argument_that_is_a_directory_or_empty(tmp_path):
     one_line_error(CliRunner().invoke(app, ["check", str(tmp_path)]), "directory")
     empty = write(tmp_path, "", "empty.toml")
     one_line_error(CliRunner().invoke(app, ["check", str(empty)]), "empty")
+
+
+def test_scenario_argument_that_is_a_named_pipe_is_refused_at_once(tmp_path):
+    """Opening a FIFO for reading waits for a writer: the file is refused before it is read."""
+    fifo = tmp_path / "pipe.toml"
+    os.mkfifo(fifo)
+    done = subprocess.run(
+        [sys.executable, "-m", "rovtrack.cli", "check", str(fifo)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.count("\n") == 1 and "named pipe" in done.stderr, done.stderr
+    with pytest.raises(ScenarioError, match="named pipe"):
+        load_scenario(fifo)
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root reads any file")

@@ -175,16 +175,47 @@ def _depth_exceeds(value: Any, limit: int) -> bool:
     return False
 
 
+class _NotARegularFile(OSError):
+    """The path names a FIFO, a socket or a device: reading it could block or never end."""
+
+
+def _read_regular_file(path: Path, limit: int) -> bytes:
+    """At most ``limit`` bytes of the regular file ``path``.
+
+    The file is opened without blocking and checked to be a regular file before anything is
+    read: ``open()`` of a named pipe waits for a writer, forever if none comes.
+    """
+    import os
+    import stat
+
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    try:
+        mode = os.fstat(fd).st_mode
+        if stat.S_ISDIR(mode):
+            raise IsADirectoryError(path)
+        if not stat.S_ISREG(mode):
+            kind = "a named pipe (FIFO)" if stat.S_ISFIFO(mode) else "not a regular file"
+            raise _NotARegularFile(kind)
+        with os.fdopen(fd, "rb", closefd=True) as fh:
+            fd = -1
+            return fh.read(limit)
+    finally:
+        if fd >= 0:
+            os.close(fd)
+
+
 def read_toml(path: Path) -> dict[str, Any]:
     """Read a TOML file; every way it can be unreadable becomes one :class:`ScenarioError`.
 
     Syntax errors name the line; a missing, empty, non-UTF-8, oversized or unreadable file, a
-    directory, and arrays/tables nested deeper than :data:`MAX_DEPTH` are errors too.
+    directory, a named pipe or device (which could block forever), and arrays/tables nested
+    deeper than :data:`MAX_DEPTH` are errors too.
     """
     source = str(path)
     try:
-        with open(path, "rb") as fh:
-            raw = fh.read(MAX_FILE_BYTES + 1)
+        raw = _read_regular_file(path, MAX_FILE_BYTES + 1)
+    except _NotARegularFile as exc:
+        raise ScenarioError(source, "", f"is {exc}, expected a TOML file") from None
     except FileNotFoundError:
         raise ScenarioError(source, "", "file not found") from None
     except IsADirectoryError:
