@@ -12,6 +12,7 @@ import sys
 import textwrap
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -86,6 +87,33 @@ def _rovtrack(*args: str) -> list[str]:
     return [sys.executable, "-c", "from rovtrack.cli import main; main()", *args]
 
 
+def test_ctrl_c_at_any_moment_of_a_cold_start_exits_130_with_one_note(tmp_path):
+    """Ctrl-C while the console script loads the command line, parses, loads the scenario or
+    compiles the first small laws: exit 130 and one ``rovtrack: note: interrupted`` line, never
+    a traceback, never a finished run."""
+    script = Path(sys.executable).with_name("rovtrack")
+    if not script.exists():
+        pytest.skip("no rovtrack console script beside this Python")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), MPLBACKEND="Agg")
+    for delay in (0.3, 0.8, 1.5):
+        out = tmp_path / f"run-{delay}"
+        proc = subprocess.Popen(
+            [str(script), "run", "scenario-b", "--out", str(out)],
+            env=env,
+            stderr=subprocess.PIPE,
+            stdout=subprocess.DEVNULL,
+            text=True,
+            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+        )
+        time.sleep(delay)
+        proc.send_signal(signal.SIGINT)
+        rest = proc.stderr.read()
+        assert proc.wait(timeout=60) == 130, (delay, rest)
+        lines = [line for line in rest.splitlines() if "compil" not in line]
+        assert len(lines) == 1 and lines[0].startswith("rovtrack: note: interrupted"), (delay, rest)
+        assert not out.exists()
+
+
 def test_ctrl_c_during_a_cold_compile_exits_130_at_once_and_keeps_the_cache(tmp_path):
     """Ctrl-C in a cold compile: exit 130 within seconds, nothing written; then a paper-mode
     run on that cache completes, equals this process's run, and has compiled no law of a
@@ -101,9 +129,7 @@ def test_ctrl_c_during_a_cold_compile_exits_130_at_once_and_keeps_the_cache(tmp_
     )
     first = proc.stderr.readline()
     assert "compiling the engine (first run only)" in first
-    # inside the kernel's compile (>10 s of CPU), past the small laws the main thread compiles
-    # first: a Ctrl-C during those is held and can still be lost (docs/engine.md; to fix)
-    time.sleep(3.0)
+    time.sleep(3.0)  # inside the kernel's compile (>10 s of CPU)
     sent = time.monotonic()
     proc.send_signal(signal.SIGINT)
     rest = proc.stderr.read()

@@ -19,8 +19,10 @@ from .commands.reproduce import reproduce
 from .commands.run import check, run, scenarios, vehicle
 from .console import (
     EXIT_BAD_INPUT,
+    EXIT_INTERRUPTED,
     OneLineErrors,
     err,
+    interrupted_note,
     out,
     report_compilation,
     show_warnings_as_notes,
@@ -82,10 +84,13 @@ def main() -> None:
 
     from .errors import one_line
 
-    show_warnings_as_notes()
-    report_compilation()
     try:
+        show_warnings_as_notes()
+        report_compilation()
         app()
+    except KeyboardInterrupt:  # before click's context exists (in it, OneLineErrors says so)
+        interrupted_note("interrupted (Ctrl-C)")
+        sys.exit(EXIT_INTERRUPTED)
     except OSError as exc:
         where = f": {exc.filename}" if exc.filename else ""
         err.print(

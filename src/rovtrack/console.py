@@ -34,7 +34,7 @@ def errors(interrupted: str = "interrupted"):
     try:
         yield
     except KeyboardInterrupt:
-        note(interrupted)
+        interrupted_note(interrupted)
         raise typer.Exit(EXIT_INTERRUPTED) from None
     except ScenarioError as exc:
         err.print(f"rovtrack: error: {exc}", markup=False, highlight=False, soft_wrap=True)
@@ -79,6 +79,8 @@ class OneLineErrors(TyperGroup):
             return super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
         try:
             status = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        except KeyboardInterrupt:  # outside click's context (typer turns the rest into 130)
+            status = EXIT_INTERRUPTED
         except typer.Abort:
             note("aborted")
             sys.exit(1)
@@ -88,6 +90,8 @@ class OneLineErrors(TyperGroup):
         except ClickException as exc:
             err.print(one_line(f"rovtrack: error: {exc.format_message()}"), **_PLAIN)
             sys.exit(exc.exit_code)
+        if status == EXIT_INTERRUPTED and not _INTERRUPT_NOTED:  # outside every errors() block
+            interrupted_note("interrupted (Ctrl-C)")
         sys.exit(status if isinstance(status, int) else 0)
 
 
@@ -98,6 +102,16 @@ def usage(message: str, command: str | None = None) -> None:
     """One line for a usage error: the message, and where to read the command's help."""
     where = f" (see: {command} --help)" if command else ""
     err.print(one_line(f"rovtrack: error: {' '.join(message.split())}{where}"), **_PLAIN)
+
+
+_INTERRUPT_NOTED = False
+
+
+def interrupted_note(message: str) -> None:
+    """The one note of an interrupted command (``errors`` or, outside it, the app's group)."""
+    global _INTERRUPT_NOTED
+    _INTERRUPT_NOTED = True
+    note(message)
 
 
 def note(message: str) -> None:

@@ -82,13 +82,17 @@ _REPORTER = _Reporter()
 
 
 class _MainThreadGuard:
-    """Hold Ctrl-C back while the *main* thread compiles, and deliver it when it is done.
+    """Hold Ctrl-C back while the *main* thread holds numba's compiler lock, and deliver it
+    when the outermost hold ends.
 
-    A compile in the main thread (a small law called from Python, e.g. while packing a run)
-    cannot be interrupted safely: a ``KeyboardInterrupt`` raised in the callback LLVM makes
-    when it emits the machine code leaves numba's library without it, and the command dies
-    with a traceback. While such a compile runs, SIGINT only sets a flag; when the outermost
-    one ends (these take well under a second), the ``KeyboardInterrupt`` is raised there.
+    A compile in the main thread (a small law called from Python, e.g. while packing a run, or
+    numba's own helpers) cannot be interrupted safely: a ``KeyboardInterrupt`` raised in the
+    ctypes callback LLVM makes when it emits machine code is *ignored* by ctypes ("Exception
+    ignored on calling ctypes callback function"), so the Ctrl-C was lost and the run went on
+    to finish; raised elsewhere in numba it leaves a library without its code. While the lock
+    is held (every compile and cache load takes it; these take well under a second in the
+    main thread), SIGINT only sets a flag; the ``KeyboardInterrupt`` is raised when it is
+    released.
     """
 
     def __init__(self) -> None:
@@ -124,7 +128,7 @@ _GUARD = _MainThreadGuard()
 
 
 class _CompileListener(event.Listener):
-    """numba's ``numba:compile`` events of rovtrack's laws -> the reporter, the guard."""
+    """numba's ``numba:compile`` events of rovtrack's laws -> the reporter."""
 
     @staticmethod
     def _ours(ev: event.Event) -> bool:
@@ -134,16 +138,25 @@ class _CompileListener(event.Listener):
 
     def on_start(self, ev: event.Event) -> None:
         if self._ours(ev):
-            _GUARD.begin()
             _REPORTER.begin()
 
     def on_end(self, ev: event.Event) -> None:
         if self._ours(ev):
             _REPORTER.end()
-            _GUARD.end()
+
+
+class _CompilerLockListener(event.Listener):
+    """numba's ``numba:compiler_lock`` events (any thread, any compile) -> the guard."""
+
+    def on_start(self, ev: event.Event) -> None:
+        _GUARD.begin()
+
+    def on_end(self, ev: event.Event) -> None:
+        _GUARD.end()
 
 
 event.register("numba:compile", _CompileListener())
+event.register("numba:compiler_lock", _CompilerLockListener())
 
 
 def set_reporter(

@@ -1,0 +1,23 @@
+"""The ``rovtrack`` console script: Ctrl-C at any moment ends it with exit 130 and one note.
+
+The command line's modules (typer, rich, every command) take a noticeable fraction of a second
+to import on a loaded machine; a ``KeyboardInterrupt`` raised while they load would otherwise
+end in a traceback. This module imports nothing heavy itself.
+"""
+
+from __future__ import annotations
+
+import sys
+
+#: Exit status of an interrupted command (128 + SIGINT), as :mod:`rovtrack.console` uses.
+_INTERRUPTED = 130
+
+
+def main() -> None:
+    """Load the command line, then run it (:func:`rovtrack.cli.main`)."""
+    try:
+        from .cli import main as run_command_line
+    except KeyboardInterrupt:
+        sys.stderr.write("rovtrack: note: interrupted (Ctrl-C)\n")
+        sys.exit(_INTERRUPTED)
+    run_command_line()
