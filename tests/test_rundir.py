@@ -266,3 +266,30 @@ def test_plot_on_a_file_is_one_line(tmp_path):
     f.write_text("x")
     r = invoke("plot", str(f))
     assert r.exit_code == 2 and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_no_scenario_name_points_outside_the_results_directory(tmp_path, monkeypatch):
+    """``name = "../ESCAPED"`` (and separators, dots, control characters) cannot steer the
+    default output directory out of ``results/``; ordinary names are kept as they are."""
+    from rovtrack.store.names import path_component
+
+    assert path_component("scenario-b") == "scenario-b"
+    assert path_component("ndo-stdsmc") == "ndo-stdsmc"
+    for name in ("../ESCAPED", "..", "/abs/path", "a\\..\\b", ".hidden", "a\nb", "", "  "):
+        safe = path_component(name)
+        assert safe and "/" not in safe and "\\" not in safe and not safe.startswith(".")
+        assert safe.isprintable()
+    text = builtin_path("scenario-a").read_text(encoding="utf-8")
+    lines = {line.split("=")[0].strip(): line for line in text.splitlines() if "=" in line}
+    text = text.replace(lines["name"], 'name = "../ESCAPED"')
+    (tmp_path / "evil.toml").write_text(
+        text.replace(lines["duration"], "duration = 1.0"), encoding="utf-8"
+    )
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    result = CliRunner().invoke(app, ["run", str(tmp_path / "evil.toml")])
+    assert result.exit_code == 0, result.output
+    written = [p for p in work.rglob("metrics.json")]
+    assert len(written) == 1 and written[0].resolve().is_relative_to((work / "results").resolve())
+    assert not (tmp_path / "ESCAPED").exists() and not (work / "ESCAPED").exists()

@@ -48,8 +48,15 @@ def run_scenario(
 
 
 def default_run_dir(scenario: Scenario, controller: str | None = None) -> Path:
-    """``results/<scenario>/<controller>``: where ``rovtrack run`` writes without ``--out``."""
-    return Path("results") / scenario.name / (controller or scenario.controller_kind)
+    """``results/<scenario>/<controller>``: where ``rovtrack run`` writes without ``--out``.
+
+    Both names pass through :func:`~rovtrack.store.names.path_component`, so that no scenario
+    name (``../elsewhere``) or controller kind points outside ``results/``.
+    """
+    from .store.names import path_component
+
+    kind = controller or scenario.controller_kind
+    return Path("results") / path_component(scenario.name) / path_component(kind)
 
 
 def prepare_run(scenario: Scenario, out_dir: Path) -> StagedDirectory:
