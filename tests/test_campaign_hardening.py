@@ -147,6 +147,40 @@ def test_chunks_that_cannot_be_verified_are_redone(campaign, damage):
     pd.testing.assert_frame_equal(done.results, reference, check_exact=True)
 
 
+def test_a_chunk_copied_under_another_number_is_named_and_redone(campaign):
+    """A chunk file copied with its sidecar under another chunk's number verifies by checksum,
+    rows and campaign, but its sidecar records its own number: named, then recomputed."""
+    path, out, reference = campaign
+    shutil.copy(chunk_path(out, 0), chunk_path(out, 1))
+    shutil.copy(checksum_path(out, 0), checksum_path(out, 1))
+    with pytest.raises(CampaignError, match=r"chunk-000001\.parquet: .*copied from another"):
+        combine_chunks(out, 3)
+    done = run_campaign(plan_of(path), out, resume=True, engine="python")
+    assert list(done.damaged) == [1] and "copied from another chunk" in done.damaged[1]
+    assert done.chunks_run == 1
+    pd.testing.assert_frame_equal(done.results, reference, check_exact=True)
+
+
+def test_resume_removes_only_the_temporaries_of_dead_processes(campaign):
+    """A concurrent ``mc --resume`` must not delete the chunk another live process is writing;
+    the half-written chunk of a killed process is removed."""
+    path, out, reference = campaign
+    live = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    try:
+        mine = out / "chunks" / f".chunk-000001.parquet.{live.pid}-abcdefgh.tmp"
+        gone = out / "chunks" / f".chunk-000002.parquet.{dead.pid}-ijklmnop.tmp"
+        mine.write_bytes(b"being written")
+        gone.write_bytes(b"half a chunk")
+        done = run_campaign(plan_of(path), out, resume=True, engine="python")
+        assert mine.exists() and not gone.exists()
+        pd.testing.assert_frame_equal(done.results, reference, check_exact=True)
+    finally:
+        live.kill()
+        live.wait()
+
+
 def test_the_cli_names_the_recomputed_chunk(campaign):
     path, out, _ = campaign
     _flip(chunk_path(out, 2), 0.3)

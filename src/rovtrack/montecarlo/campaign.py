@@ -21,6 +21,7 @@ from ..errors import RovtrackError
 from ..scheduler import check_scheduler as _check_scheduler
 from ..scheduler import dask_session
 from ..store.provenance import provenance
+from ..store.storage import stale_temporaries
 from .plan import CampaignPlan, identity_hash, run_chunk
 from .table import (
     CampaignError,
@@ -260,8 +261,8 @@ def run_campaign(
     if not out_dir.is_dir():
         raise CampaignError(f"{out_dir}: exists and is not a directory")
     done, damaged, created, rebuilt = _prepare(plan, out_dir, resume)
-    if resume:  # a chunk half-written by a killed run: its temporary is garbage now
-        for stale in (out_dir / "chunks").glob(".*.tmp"):
+    if resume:  # a chunk half-written by a killed run; another live process's are kept
+        for stale in stale_temporaries(out_dir / "chunks"):
             stale.unlink(missing_ok=True)
     key = identity_hash(plan.identity())
     todo = [c for c in range(plan.n_chunks) if c not in done]

@@ -174,6 +174,11 @@ def _verified_bytes(out_dir: Path, chunk: int, rows: int | None, campaign: str |
     check = read_checksum(out_dir, chunk)
     if check is None:
         return None, "no valid checksum file (written by an interrupted or older run)"
+    if check.get("chunk") != chunk or check.get("file") != path.name:
+        return None, (
+            f"its checksum file records chunk {check.get('chunk')!r} ({check.get('file')!r}): "
+            "copied from another chunk"
+        )
     if campaign is not None and check.get("campaign") != campaign:
         return None, "belongs to another campaign"
     if hashlib.sha256(data).hexdigest() != check["sha256"]:

@@ -33,6 +33,7 @@ import time
 from pathlib import Path
 
 from ..errors import ScenarioError
+from .storage import process_alive
 
 try:  # POSIX; without it (Windows) liveness falls back to the pid in the name
     import fcntl
@@ -119,18 +120,6 @@ def _lock(fd: int, blocking: bool) -> bool:
     return True
 
 
-def _pid_alive(pid: int) -> bool:
-    if pid == os.getpid():
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except OSError:  # EPERM: alive, someone else's
-        return True
-    return True
-
-
 def remove_stale(parent: Path) -> list[Path]:
     """Remove the leftover staging directories in ``parent`` of processes that are gone.
 
@@ -157,7 +146,7 @@ def remove_stale(parent: Path) -> list[Path]:
                 age = time.time() - entry.stat(follow_symlinks=False).st_mtime
             except OSError:
                 continue
-            if _pid_alive(int(match.group(1))) and age < STALE_AGE:
+            if process_alive(int(match.group(1))) and age < STALE_AGE:
                 continue  # just being created (not yet locked), or a reused pid: not yet
             shutil.rmtree(path, ignore_errors=True)
             removed.append(path)

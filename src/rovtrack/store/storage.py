@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -27,9 +28,60 @@ class RunDirectoryError(RovtrackError, FileNotFoundError):
     """A directory is not a (complete) rovtrack run."""
 
 
+#: A temporary of :func:`_atomic`: ``.NAME.PID-RANDOM.tmp`` (the writer's process id).
+_TEMPORARY_RE = re.compile(r"^\..+\.(\d+)-[A-Za-z0-9_]+\.tmp$")
+#: A temporary without a process id (rovtrack 0.2) is taken as stale after this long, s.
+UNOWNED_STALE_AGE = 3600.0
+
+
+def process_alive(pid: int) -> bool:
+    """Whether process ``pid`` runs on this machine (this one included)."""
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # EPERM: alive, someone else's
+        return True
+    return True
+
+
+def stale_temporaries(folder: Path) -> list[Path]:
+    """The temporaries of :func:`_atomic` in ``folder`` whose writer is gone: its process id
+    is not alive (or, for a temporary without one, it is older than
+    :data:`UNOWNED_STALE_AGE`). Another process's file in the making is never among them."""
+    import time
+
+    stale = []
+    try:
+        names = sorted(os.listdir(folder))
+    except OSError:
+        return stale
+    for name in names:
+        if not (name.startswith(".") and name.endswith(".tmp")):
+            continue
+        match = _TEMPORARY_RE.match(name)
+        if match is not None:
+            if not process_alive(int(match.group(1))):
+                stale.append(Path(folder) / name)
+            continue
+        try:
+            age = time.time() - (Path(folder) / name).stat().st_mtime
+        except OSError:
+            continue
+        if age > UNOWNED_STALE_AGE:
+            stale.append(Path(folder) / name)
+    return stale
+
+
 def _atomic(path: Path, write: Callable[[Path], None]) -> None:
+    """Write ``path`` through ``write(tmp)`` into ``.NAME.PID-RANDOM.tmp`` beside it, then
+    rename it into place (a reader never sees half a file)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(
+        prefix=f".{path.name}.{os.getpid()}-", suffix=".tmp", dir=path.parent
+    )
     os.close(fd)
     tmp_path = Path(tmp)
     try:
