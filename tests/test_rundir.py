@@ -123,7 +123,10 @@ def test_a_failed_run_leaves_the_old_one_and_no_temporary(tmp_path, monkeypatch)
 
     monkeypatch.setattr("rovtrack.runs.write_timeseries", broken)
     r = invoke("run", str(scenario(tmp_path, "new", 0.3)), "--out", str(out))
-    assert r.exit_code != 0
+    assert r.exit_code == 1
+    lines = r.stderr.strip().splitlines()  # a full disk: one line naming the directory
+    assert len(lines) == 1 and lines[0].startswith("rovtrack: error: "), r.stderr
+    assert str(out) in lines[0] and "No space left on device" in lines[0], lines
     assert assert_one_run(out) == "old"
     assert hidden(tmp_path) == []
 

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from .control.registry import PAPER_CONTROLLERS
-from .errors import SimulationDiverged
+from .errors import RovtrackError, SimulationDiverged
 from .metrics import compute_metrics, non_finite_metric
 from .paper import PAPER_SCENARIOS
 from .scenario import Scenario, load_scenario
@@ -74,6 +74,10 @@ def prepare_run(scenario: Scenario, out_dir: Path) -> StagedDirectory:
     return StagedDirectory(out_dir, needed_bytes=budget.file_bytes)
 
 
+class RunWriteError(RovtrackError):
+    """A finished run could not be written (exit status 1): the disk is full, a quota, I/O."""
+
+
 def write_run_files(run: Run, directory: Path, timeseries_format: str = "parquet") -> None:
     """Write metrics.json, timeseries.<fmt>, run.json and scenario.toml into ``directory``."""
     directory = Path(directory)
@@ -110,12 +114,19 @@ def save_run(
     stage : an entered :class:`~rovtrack.store.rundir.StagedDirectory` for ``out_dir`` (from
         :func:`prepare_run`, entered before simulating); default a new one.
     """
-    if stage is not None:
-        write_run_files(run, stage.path, timeseries_format)
-        return stage.commit()
-    with StagedDirectory(out_dir) as staged:
-        write_run_files(run, staged.path, timeseries_format)
-        return staged.commit()
+    try:
+        if stage is not None:
+            write_run_files(run, stage.path, timeseries_format)
+            return stage.commit()
+        with StagedDirectory(out_dir) as staged:
+            write_run_files(run, staged.path, timeseries_format)
+            return staged.commit()
+    except OSError as exc:  # a full disk, a quota, an I/O error: the file and the reason
+        where = Path(exc.filename).name if exc.filename else "its files"
+        raise RunWriteError(
+            f"{out_dir}: the run could not be written ({where}: {exc.strerror or exc}); "
+            f"{out_dir} keeps what it held before"
+        ) from None
 
 
 def prepare_reproduction(out_dir: Path, pairs: Iterable[tuple[str, str]]) -> None:
