@@ -296,3 +296,60 @@ def test_no_scenario_name_points_outside_the_results_directory(tmp_path, monkeyp
     written = [p for p in work.rglob("metrics.json")]
     assert len(written) == 1 and written[0].resolve().is_relative_to((work / "results").resolve())
     assert not (tmp_path / "ESCAPED").exists() and not (work / "ESCAPED").exists()
+
+
+VEHICLE_SCENARIO = """
+name = "on-my-vehicle"
+duration = 0.5
+dt = 0.01
+# the vehicle comes from a file beside this one
+{vehicle}
+[initial]
+eta = [0.0, 1.0, 9.0, 0.0]
+[trajectory]
+kind = "paper-b"
+[controller]
+kind = "stdsmc"
+"""
+
+
+@pytest.mark.parametrize(
+    "vehicle",
+    ['[vehicle]\nfile = "rov.toml"  # my ROV', "vehicle = { file = 'rov.toml' }"],
+    ids=["table", "inline"],
+)
+def test_a_run_directory_runs_again_from_itself(tmp_path, vehicle):
+    """A run on a vehicle file keeps that file (byte for byte) in DIR/files, its scenario.toml
+    points at the copy, run.json holds the resolved vehicle and every file's SHA-256; with the
+    original files gone and DIR moved, ``rovtrack run DIR/scenario.toml`` gives the same run."""
+    import hashlib
+    import shutil
+
+    from rovtrack.validation import tomllib  # tomli on Python 3.10
+
+    preset = builtin_path("scenario-b").parents[2] / "vehicle" / "presets" / "haima.toml"
+    src = tmp_path / "src"
+    src.mkdir()
+    shutil.copy(preset, src / "rov.toml")
+    (src / "s.toml").write_text(VEHICLE_SCENARIO.format(vehicle=vehicle), encoding="utf-8")
+    first = tmp_path / "first"
+    assert invoke("run", str(src / "s.toml"), "--out", str(first)).exit_code == 0
+    kept = first / "files" / "rov.toml"
+    assert kept.read_bytes() == preset.read_bytes()
+    copy = tomllib.loads((first / "scenario.toml").read_text(encoding="utf-8"))
+    assert copy["vehicle"] == {"file": "files/rov.toml"}
+    assert "# the vehicle comes from a file" in (first / "scenario.toml").read_text()
+    run = json.loads((first / "run.json").read_text())
+    assert run["self_contained"] is True
+    assert run["files"]["vehicle"]["sha256"] == hashlib.sha256(preset.read_bytes()).hexdigest()
+    assert run["files"]["vehicle"]["kept"] == "files/rov.toml"
+    assert run["vehicle"]["parameters"]["m"] > 0 and len(run["vehicle"]["thrusters"]) > 0
+    shutil.rmtree(src)
+    moved = tmp_path / "elsewhere" / "moved"
+    moved.parent.mkdir()
+    shutil.move(first, moved)
+    again = tmp_path / "again"
+    assert invoke("run", str(moved / "scenario.toml"), "--out", str(again)).exit_code == 0
+    assert json.loads((again / "metrics.json").read_text()) == json.loads(
+        (moved / "metrics.json").read_text()
+    )

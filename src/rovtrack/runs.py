@@ -14,9 +14,11 @@ from .paper import PAPER_SCENARIOS
 from .scenario import Scenario, load_scenario
 from .sim.engines import run_loop
 from .sim.result import SimResult
+from .store.fingerprint import scenario_files, vehicle_identity
+from .store.kept_files import KEPT_DIR, kept_files
 from .store.provenance import provenance
 from .store.rundir import OutputError, StagedDirectory, check_output_dir
-from .store.storage import write_json, write_text, write_timeseries
+from .store.storage import _atomic, write_json, write_text, write_timeseries
 from .vehicle.loader import load_vehicle
 
 
@@ -79,11 +81,23 @@ class RunWriteError(RovtrackError):
 
 
 def write_run_files(run: Run, directory: Path, timeseries_format: str = "parquet") -> None:
-    """Write metrics.json, timeseries.<fmt>, run.json and scenario.toml into ``directory``."""
+    """Write metrics.json, timeseries.<fmt>, run.json and scenario.toml into ``directory``, and
+    every other file the scenario read into ``directory/files`` (:mod:`rovtrack.store.kept_files`).
+
+    ``run.json`` also records the resolved vehicle (every parameter and thruster) and the path
+    and SHA-256 of every file read, as a campaign's manifest does.
+    """
     directory = Path(directory)
     write_timeseries(directory / f"timeseries.{timeseries_format}", run.result)
-    text = Path(run.scenario.source).read_text(encoding="utf-8")
-    write_text(directory / "scenario.toml", text)
+    kept = kept_files(run.scenario)
+    write_text(directory / "scenario.toml", kept.scenario_text)
+    for name, original in kept.copies.items():
+        data = original.read_bytes()  # byte for byte: its SHA-256 is in run.json
+        _atomic(directory / KEPT_DIR / name, lambda tmp, data=data: tmp.write_bytes(data))
+    files = scenario_files(run.scenario)
+    for role, entry in files.items():
+        if role != "scenario":
+            entry["kept"] = f"{KEPT_DIR}/{Path(entry['path']).name}"
     write_json(
         directory / "run.json",
         {
@@ -92,6 +106,9 @@ def write_run_files(run: Run, directory: Path, timeseries_format: str = "parquet
             "controller": run.controller,
             "engine": run.result.meta.get("engine"),
             "meta": run.result.meta,
+            "vehicle": vehicle_identity(run.scenario),
+            "files": files,
+            "self_contained": kept.self_contained,
             "provenance": provenance(),
         },
     )

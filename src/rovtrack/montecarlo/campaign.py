@@ -20,9 +20,10 @@ import pandas as pd
 from ..errors import RovtrackError
 from ..scheduler import check_scheduler as _check_scheduler
 from ..scheduler import dask_session
+from ..store.fingerprint import identity_hash
 from ..store.provenance import provenance
 from ..store.storage import stale_temporaries
-from .plan import CampaignPlan, identity_hash, run_chunk
+from .plan import CampaignPlan, run_chunk
 from .table import (
     CampaignError,
     DamagedManifest,

@@ -10,11 +10,7 @@ on the chunk size, the worker count or the order in which chunks finish.
 
 from __future__ import annotations
 
-import dataclasses
-import hashlib
-import json
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Literal
 
 import pandas as pd
@@ -22,6 +18,11 @@ import pandas as pd
 from ..scenario import Scenario
 from ..sim.batch import run_batch
 from ..sim.result import AXES
+from ..store.fingerprint import (
+    scenario_files,
+    scenario_fingerprint,
+    vehicle_identity,
+)
 from .sampling import RunParameters, build_run, nominal_run, sample_run
 from .table import flatten_metrics, metric_columns, rows_to_frame
 
@@ -49,65 +50,6 @@ def _gain_layout(cases: tuple[Case, ...]) -> dict[str, bool]:
         for name, value in case.gains.items():
             layout[name] = layout.get(name, False) or isinstance(value, (list, tuple))
     return layout
-
-
-def scenario_fingerprint(scenario: Scenario) -> str:
-    """SHA-256 of the scenario's parsed content (formatting and comments do not count)."""
-    text = json.dumps(scenario.raw, sort_keys=True, default=str)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
-
-
-def _plain(value: Any) -> Any:
-    """Dataclasses, tuples and numpy values as JSON-able dicts, lists and numbers."""
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if hasattr(value, "tolist"):  # numpy arrays and scalars
-        return _plain(value.tolist())
-    return value
-
-
-def vehicle_identity(scenario: Scenario) -> dict[str, Any]:
-    """The resolved nominal vehicle: its name, every parameter value and every thruster.
-
-    Whatever the vehicle came from (a preset, a file, overrides in the scenario), two campaigns
-    share this only if their vehicles are equal.
-    """
-    vehicle = scenario.vehicle
-    return {
-        "name": vehicle.name,
-        "parameters": _plain(vehicle.params),
-        "thrusters": _plain(vehicle.thrusters),
-    }
-
-
-def _file_sha256(path: Path) -> str | None:
-    try:
-        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-    except OSError:
-        return None
-
-
-def scenario_files(scenario: Scenario) -> dict[str, dict[str, Any]]:
-    """Every file the scenario reads, by role (``scenario``, ``vehicle``): path and SHA-256."""
-    source = Path(scenario.source)
-    files = {"scenario": {"path": str(source), "sha256": _file_sha256(source)}}
-    vehicle_file = scenario.spec.vehicle.file
-    if vehicle_file is not None:
-        path = Path(vehicle_file)
-        if not path.is_absolute():
-            path = source.parent / path
-        files["vehicle"] = {"path": str(path), "sha256": _file_sha256(path)}
-    return files
-
-
-def identity_hash(identity: dict[str, Any]) -> str:
-    """SHA-256 of a campaign identity (recorded in every chunk's checksum sidecar)."""
-    text = json.dumps(identity, sort_keys=True, default=str)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 @dataclass(frozen=True)

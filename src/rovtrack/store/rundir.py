@@ -40,8 +40,16 @@ try:  # POSIX; without it (Windows) liveness falls back to the pid in the name
 except ImportError:  # pragma: no cover
     fcntl = None  # type: ignore[assignment]
 
-#: The files ``rovtrack run`` writes into a run directory.
-RUN_FILES = ("metrics.json", "run.json", "scenario.toml", "timeseries.parquet", "timeseries.csv")
+#: The files ``rovtrack run`` writes into a run directory (``files``: the files the scenario
+#: read besides itself, :mod:`rovtrack.store.kept_files`).
+RUN_FILES = (
+    "metrics.json",
+    "run.json",
+    "scenario.toml",
+    "timeseries.parquet",
+    "timeseries.csv",
+    "files",
+)
 #: What else may be in a run directory that a new run replaces (``rovtrack plot``'s default).
 REPLACEABLE = (*RUN_FILES, "figures")
 #: Hidden temporaries: ours (``.NAME.tmp-PID-HEX``, ``.NAME.old-PID-HEX``) and the per-file
