@@ -127,3 +127,30 @@ def test_vehicle_file_errors_name_the_vehicle_file(write_scenario, tmp_path):
         load_scenario(file)
     assert info.value.source == str(vehicle)
     assert info.value.path.startswith("parameters")
+
+
+@pytest.mark.parametrize(
+    "controller, expected",
+    [
+        ('kind = "open-loop"\ntau = [1.0, 2.0, 3.0]', "controller.tau: expected 4 values"),
+        ('kind = "open-loop"\nu = [1, 2, 3, 4, 5, 6, 7]', "controller.u: expected 8 values"),
+        ('kind = "ndo-stdsmc"\nK = 0.0', "observer gain K must be positive"),
+    ],
+    ids=["tau-of-3", "u-of-7", "ndo-gain-0"],
+)
+def test_check_refuses_what_run_refuses(write_scenario, controller, expected):
+    """``check`` runs every validation ``run`` makes before simulating (one path): a file it
+    passes is one ``run`` accepts, and both give the same one-line message."""
+    path = write_scenario(
+        'name = "c"\nduration = 0.5\ndt = 0.01\n[initial]\neta = [0.0, 1.0, 9.0, 0.0]\n'
+        f'[trajectory]\nkind = "paper-b"\n[controller]\n{controller}\n'
+    )
+    messages = []
+    for command in ("check", "run"):
+        result = CliRunner().invoke(app, [command, str(path), "--out", str(path.parent / "o")]
+                                    if command == "run" else [command, str(path)])  # fmt: skip
+        assert result.exit_code == 2, (command, result.output)
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1 and expected in lines[0], (command, lines)
+        messages.append(lines[0])
+    assert messages[0] == messages[1]

@@ -49,6 +49,20 @@ def run_scenario(
     return Run(scenario, kind, result, metrics)
 
 
+def check_scenario(scenario: Scenario, controller: str | None = None):
+    """Every check ``rovtrack run`` makes before it simulates, without simulating: the memory
+    budget and the closed loop's construction (controller against vehicle, gains, observer,
+    allocation). ``rovtrack check`` runs this, so a file it passes is one ``run`` accepts.
+
+    Returns the run's :class:`~rovtrack.budget.RunBudget`.
+    """
+    from .budget import check_run_budget
+
+    budget = check_run_budget(scenario)
+    scenario.build(controller or scenario.controller_kind)
+    return budget
+
+
 def default_run_dir(scenario: Scenario, controller: str | None = None) -> Path:
     """``results/<scenario>/<controller>``: where ``rovtrack run`` writes without ``--out``.
 

@@ -77,12 +77,13 @@ def run(
 
 def check(scenario: ScenarioArg) -> None:
     """Validate a scenario file without running it."""
-    from ..budget import check_run_budget, size
+    from ..budget import size
+    from ..runs import check_scenario
     from ..scenario import load_scenario
 
     with errors():
         sc = load_scenario(scenario)
-        budget = check_run_budget(sc)  # refuses a run that cannot fit in memory
+        budget = check_scenario(sc)  # what `run` checks before simulating, no simulation
     ocean = [k for k in ("actuators", "current", "sensors", "faults") if k in sc.ocean_summary()]
     out.print(
         f"{sc.source}: ok — {sc.name}, {sc.steps} steps of {sc.dt} s "
