@@ -8,6 +8,7 @@ coercion); :func:`validate` runs a model and turns the first pydantic error into
 
 from __future__ import annotations
 
+import difflib
 import sys
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
@@ -104,7 +105,9 @@ def _describe(err: dict[str, Any], model: type[BaseModel], loc: tuple[Any, ...])
             parent = _model_of(field.annotation) if field else None
         allowed = sorted(parent.model_fields) if parent is not None else []
         hint = f" (expected one of: {', '.join(allowed)})" if allowed else ""
-        return f"unknown key{hint}"
+        close = difflib.get_close_matches(str(loc[-1]), allowed, n=1, cutoff=0.6)
+        suggestion = f"; did you mean {close[0]!r}?" if close else ""
+        return f"unknown key{hint}{suggestion}"
     if kind == "missing":
         return "missing required key"
     msg = err["msg"]
@@ -144,7 +147,9 @@ def validate(model: type[M], data: Any, source: str, prefix: str = "") -> M:
     try:
         return model.model_validate(data)
     except ValidationError as exc:
-        err = exc.errors()[0]
+        errors = exc.errors()
+        # a misspelled key is reported as the unknown key it is, not as the key it misses
+        err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
         loc = tuple(err["loc"])
         path = format_path(loc)
         if prefix:

@@ -22,9 +22,12 @@ from pydantic import Field, model_validator
 from ..errors import ScenarioError
 from ..validation import Number, StrictModel, read_toml, validate
 from .params import Thruster, Vehicle, Vehicle6Params, VehicleParams
+from .units import unit_problem
 
 #: Standard gravity used for W = m g and B = rho g V when a file gives no ``g``, m/s^2.
 STANDARD_GRAVITY = 9.81
+#: How far a thruster ``direction`` may be from unit length and still be taken (normalised).
+DIRECTION_NORM_TOLERANCE = 1e-3
 
 PRESET_PACKAGE = "rovtrack.vehicle.presets"
 
@@ -68,8 +71,12 @@ class ThrusterEntry(StrictModel):
                 raise ValueError("expected both position and direction (3 numbers each)")
             if len(self.position) != 3 or len(self.direction) != 3:
                 raise ValueError("expected position and direction of 3 numbers each (FRD)")
-            if math.hypot(*self.direction) < 1e-9:
-                raise ValueError(f"expected a non-zero direction, got {self.direction}")
+            norm = math.hypot(*self.direction)
+            if not math.isfinite(norm) or abs(norm - 1.0) > DIRECTION_NORM_TOLERANCE:
+                raise ValueError(
+                    f"expected a unit vector for direction (norm within "
+                    f"{DIRECTION_NORM_TOLERANCE} of 1), got {self.direction} of norm {norm:.6g}"
+                )
         return self
 
     def thruster(self) -> Thruster:
@@ -130,10 +137,17 @@ class Parameters6Table(StrictModel):
 
     @model_validator(mode="after")
     def _hydrostatics(self) -> Parameters6Table:
-        if self.B is None and (self.volume is None or self.rho is None):
+        displaced = [k for k in ("volume", "rho") if getattr(self, k) is not None]
+        direct = [k for k in ("W", "B") if getattr(self, k) is not None]
+        if displaced and direct:
+            raise ValueError(
+                f"give W and B, or volume and rho (W is then m g), not both: got "
+                f"{', '.join(direct + displaced)}"
+            )
+        if not direct and len(displaced) != 2:
             raise ValueError("expected the buoyancy: B (N), or volume (m^3) and rho (kg/m^3)")
-        if self.B is not None and (self.volume is not None or self.rho is not None):
-            raise ValueError("give B, or volume and rho, not both")
+        if direct and self.B is None:
+            raise ValueError("expected B (N) beside W, or volume and rho instead of W")
         return self
 
 
@@ -167,6 +181,13 @@ def check_physical(p: VehicleParams, source: str, prefix: str = "") -> None:
     if p.Iz <= 0:
         raise ScenarioError(source, f"{pre}Iz", f"expected an inertia > 0 kg m^2, got {p.Iz}")
     for name, rigid in (("Xud", p.m), ("Yvd", p.m), ("Zwd", p.m), ("Nrd", p.Iz)):
+        if getattr(p, name) > 0:
+            raise ScenarioError(
+                source,
+                f"{pre}{name}",
+                f"expected an added-mass derivative <= 0 (Fossen's sign: the added mass is "
+                f"-{name}), got {getattr(p, name)}",
+            )
         if rigid - getattr(p, name) <= 0:
             raise ScenarioError(
                 source, f"{pre}{name}", "expected a total inertia (rigid - added) > 0"
@@ -180,8 +201,20 @@ def check_physical(p: VehicleParams, source: str, prefix: str = "") -> None:
             )
 
 
+def _numbers(entry: ArrayEntry, source: str, key: str) -> np.ndarray:
+    """The entry's value as an array; a ragged matrix (rows of different lengths) is an error."""
+    rows = entry.value
+    if rows and isinstance(rows[0], list):
+        lengths = {len(r) if isinstance(r, list) else -1 for r in rows}
+        if len(lengths) != 1 or -1 in lengths:
+            raise ScenarioError(source, key, "expected a matrix whose rows all have one length")
+    elif any(isinstance(r, list) for r in rows):
+        raise ScenarioError(source, key, "expected a list of numbers or a matrix, not both")
+    return np.asarray(rows, dtype=float)
+
+
 def _array(entry: ArrayEntry, shape: tuple[int, ...], source: str, key: str) -> np.ndarray:
-    a = np.asarray(entry.value, dtype=float)
+    a = _numbers(entry, source, key)
     if a.shape != shape:
         want = " x ".join(map(str, shape))
         raise ScenarioError(source, key, f"expected {want} numbers, got shape {a.shape}")
@@ -198,6 +231,12 @@ def check_physical_6dof(p: Vehicle6Params, source: str, prefix: str = "") -> Non
         raise ScenarioError(source, f"{pre}inertia", "expected a symmetric inertia tensor")
     if np.linalg.eigvalsh(inertia).min() <= 0:
         raise ScenarioError(source, f"{pre}inertia", "expected a positive-definite inertia")
+    added = p.array("added_mass")  # symmetrized by Vehicle6Params.create
+    scale = max(float(np.abs(added).max()), 1.0)
+    if np.linalg.eigvalsh(added).min() < -1e-9 * scale:
+        raise ScenarioError(
+            source, f"{pre}M_A", "expected M_A positive semi-definite (is its sign right?)"
+        )
     from .model import VehicleModel6
 
     model = VehicleModel6.from_params(p)
@@ -227,10 +266,17 @@ def _params_6dof(table: Parameters6Table, source: str) -> Vehicle6Params:
         if table.volume.value <= 0 or table.rho.value <= 0:
             raise ScenarioError(source, "parameters.volume", "expected volume and rho > 0")
         B = table.rho.value * g * table.volume.value
-    ma = np.asarray(table.M_A.value, dtype=float)
+    ma = _numbers(table.M_A, source, "parameters.M_A")
     if ma.shape not in ((6,), (6, 6)):
         raise ScenarioError(
             source, "parameters.M_A", f"expected 6 numbers or 6 x 6, got shape {ma.shape}"
+        )
+    # the model uses the symmetric part; a matrix far from symmetric is a typing error
+    if ma.ndim == 2 and not np.allclose(
+        ma, ma.T, rtol=0.0, atol=1e-4 * max(float(np.abs(ma).max()), 1.0)
+    ):
+        raise ScenarioError(
+            source, "parameters.M_A", "expected a symmetric added-mass matrix (within 1e-4)"
         )
     return Vehicle6Params.create(
         m=table.m.value,
@@ -252,10 +298,15 @@ def load_vehicle_file(path: Path) -> Vehicle:
     source = str(path)
     raw = read_toml(path)
     dof = raw.get("dof", 4)
-    if isinstance(dof, bool) or dof not in (4, 6):
-        raise ScenarioError(source, "dof", f"expected 4 or 6, got {dof!r}")
+    if type(dof) is not int or dof not in (4, 6):  # 6.0 and true are not DoF counts
+        kind = "" if type(dof) is int else f" (a {type(dof).__name__}; expected an integer)"
+        raise ScenarioError(source, "dof", f"expected 4 or 6, got {dof!r}{kind}")
     six = dof == 6
     data = validate(Vehicle6File if six else VehicleFile, raw, source)
+    for key, entry in data.parameters:
+        problem = None if entry is None else unit_problem(key, entry.unit)
+        if problem is not None:
+            raise ScenarioError(source, f"parameters.{key}.unit", problem)
     if six:
         params = _params_6dof(data.parameters, source)
         check_physical_6dof(params, source, "parameters")
