@@ -221,6 +221,8 @@ def test_ctrl_c_on_tune_is_exit_130_and_resume_finishes_the_trials_in_flight(sce
         # its study would create it first and make the child's creation fail
         import optuna
 
+        if not (out / "study.db").exists():  # connecting would create an empty file
+            return 0
         try:
             storage = f"sqlite:///{out / 'study.db'}"
             study = optuna.load_study(study_name=STUDY_NAME, storage=storage)

@@ -215,3 +215,27 @@ def campaign_budget(plan, available: int | None = None, cores: int | None = None
     return CampaignBudget(
         steps, rows, memory, disk, seconds, problem, max(min(fit_rows) // max(cases, 1), 0)
     )
+
+
+#: Memory of one closed loop of a batch beyond its reference samples (packed arrays), bytes.
+LOOP_OVERHEAD_BYTES = 64 * 1024
+
+
+def check_tuning_budget(scenario, trials: int, plants: int, held_out: int, batch: int):
+    """Why a tuning study cannot run (None: it can), from its sizes alone: one batch holds
+    ``batch * plants`` closed loops in memory at once (each with its sampled reference, 8
+    numbers per step), and the study simulates ``trials * plants + held_out`` plants."""
+    steps = int(scenario.steps)
+    loops = batch * max(plants, held_out)
+    memory = loops * (steps * 8 * 8 + LOOP_OVERHEAD_BYTES) + MARGIN_BYTES
+    limit = available_memory()
+    if limit is not None and memory > limit:
+        return (
+            f"{plants} plants per trial (batch {batch}) need about {size(memory)} of memory, "
+            f"{size(limit)} available"
+        )
+    cores = os.cpu_count() or 1
+    seconds = (trials * plants + 2 * held_out) * steps / (FAST_STEPS_PER_SECOND * cores)
+    if seconds > MAX_CAMPAIGN_SECONDS:
+        return f"about {seconds / 86400 / 365.25:.3g} years of computing on {cores} core(s)"
+    return None

@@ -61,6 +61,9 @@ def check_choice(value: str | None, choices, option: str) -> None:
 
 def fail(message: str, status: int = EXIT_BAD_INPUT):
     """Print ``rovtrack: error: message`` (one line) and exit with ``status``."""
+    global _INTERRUPT_NOTED
+    if status == EXIT_INTERRUPTED:  # the command said what was kept: no second note
+        _INTERRUPT_NOTED = True
     err.print(f"rovtrack: error: {message}", markup=False, highlight=False, soft_wrap=True)
     raise typer.Exit(status)
 

@@ -28,6 +28,7 @@ held-out plants are runs ``P … P+H-1`` of the same campaign: never a training 
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import itertools
 import math
@@ -40,21 +41,26 @@ from typing import Any
 import numpy as np
 
 from ..control.registry import CONTROLLERS
-from ..errors import RovtrackError
 from ..montecarlo.sampling import build_run, sample_run
 from ..scenario import Scenario
 from ..scheduler import check_scheduler, dask_session
 from ..sim.engines import run_batch
+from .store import (
+    DATABASE,
+    STUDY_NAME,
+    StudyLock,
+    StudyStoreError,
+    TuningError,
+    check_database,
+    differences,
+)
 
 #: Score of a plant on which the run diverged (worse than any RMSE a run that holds can have).
 DIVERGED_SCORE = 1.0e3
-STUDY_NAME = "rovtrack-tune"
 SAMPLERS = ("tpe", "cmaes", "random")
 STATISTICS = ("median", "mean")
-
-
-class TuningError(RovtrackError, ValueError):
-    """A tuning request that cannot be carried out (exit 2 in the CLI)."""
+#: The campaign seed's range (as ``rovtrack mc --seed``).
+MAX_SEED = 2**63 - 1
 
 
 @dataclass(frozen=True)
@@ -114,6 +120,15 @@ class TuningPlan:
                 raise TuningError(f"{name}: expected at least 1, got {value}")
         if self.held_out < 0:
             raise TuningError(f"--held-out: expected >= 0, got {self.held_out}")
+        if not 0 <= self.seed <= MAX_SEED:
+            raise TuningError(f"--seed: expected an integer in [0, 2^63 - 1], got {self.seed}")
+        from ..budget import check_tuning_budget
+
+        problem = check_tuning_budget(
+            self.scenario, self.trials, self.plants, self.held_out, self.batch
+        )
+        if problem is not None:
+            raise TuningError(f"--plants: {problem}")
         if self.sampler not in SAMPLERS:
             raise TuningError(f"--sampler: expected one of {', '.join(SAMPLERS)}")
         if self.objective.statistic not in STATISTICS:
@@ -138,10 +153,13 @@ class TuningPlan:
     def identity(self) -> dict[str, Any]:
         """What a resumed study must share with the one on disk (``batch`` only when it is not
         1, so that a study written before batches existed resumes)."""
-        from ..montecarlo.plan import scenario_fingerprint
+        from ..store.fingerprint import scenario_files, scenario_fingerprint, vehicle_identity
 
+        files = scenario_files(self.scenario)
         identity = {
             "scenario": scenario_fingerprint(self.scenario),
+            "vehicle": vehicle_identity(self.scenario),
+            "files": {role: entry["sha256"] for role, entry in files.items()},
             "controller": self.controller,
             "plants": self.plants,
             "seed": self.seed,
@@ -293,12 +311,14 @@ def open_study(plan: TuningPlan, out_dir: Path, resume: bool):
     import optuna
 
     out_dir = Path(out_dir)
-    db = out_dir / "study.db"
-    if db.exists() and not resume:
-        raise TuningError(f"{out_dir}: holds a study already: use --resume or another --out")
-    if resume and not db.exists():
+    db = out_dir / DATABASE
+    if db.exists():
+        check_database(db)  # damaged or foreign: refused, never written to
+        if not resume:
+            raise TuningError(f"{out_dir}: holds a study already: use --resume or another --out")
+    elif resume:
         raise TuningError(f"{out_dir}: no study.db to resume")
-    out_dir.mkdir(parents=True, exist_ok=True)
+    _prepare_out_dir(out_dir)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     storage = f"sqlite:///{db}"
     identity = plan.identity()
@@ -309,14 +329,33 @@ def open_study(plan: TuningPlan, out_dir: Path, resume: bool):
     except Exception as exc:  # a damaged or foreign SQLite file
         raise TuningError(f"{db}: cannot be opened as a study ({type(exc).__name__})") from None
     stored = study.user_attrs.get("identity")
+    if stored is None and resume:
+        raise StudyStoreError(f"{db}: the study there records no identity; choose another --out")
     if stored is None:
         study.set_user_attr("identity", identity)
     elif stored != identity:
-        changed = sorted(k for k in set(identity) | set(stored) if identity.get(k) != stored.get(k))
+        changed = differences(stored, identity)
+        old = "" if "vehicle" in stored else " (a study of rovtrack 0.2 records no vehicle)"
         raise TuningError(
-            f"{out_dir}: holds a study of another tuning (differs in: {', '.join(changed)})"
+            f"{out_dir}: cannot resume, the study there differs in: {'; '.join(changed[:6])}"
+            + (f" and {len(changed) - 6} more" if len(changed) > 6 else "")
+            + old
         )
     return study, storage
+
+
+def _prepare_out_dir(out_dir: Path) -> bool:
+    """Create ``out_dir`` for a study; whether it was created (removed again if the study
+    writes nothing). An existing file, or a path the system refuses, is a one-line error."""
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise TuningError(f"{out_dir}: exists and is not a directory: choose another --out")
+    existed = out_dir.exists()
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise TuningError(f"{out_dir}: cannot be created ({exc.strerror or exc})") from None
+    return not existed
 
 
 def _distributions(plan: TuningPlan) -> dict[str, Any]:
@@ -370,32 +409,54 @@ def run_tuning(
     anything is written. ``on_trial(complete, total, best)`` is called after each trial is told.
     ``objective_function`` replaces the simulation (for tests: a function of the gains).
     """
+    check_scheduler(scheduler, TuningError)
+    created = _prepare_out_dir(out_dir)
+    try:
+        with StudyLock(out_dir), dask_session(scheduler, workers, client) as dask:
+            evaluator = Evaluator(workers, dask)
+            return _tune(plan, out_dir, resume, evaluator, on_trial, objective_function)
+    except StudyStoreError:
+        raise
+    except Exception as exc:  # the database could not be written (a full disk, I/O)
+        if type(exc).__module__.split(".")[0] != "sqlalchemy":
+            raise
+        reason = str(getattr(exc, "orig", exc)) or type(exc).__name__
+        raise StudyStoreError(
+            f"{Path(out_dir) / DATABASE}: the study could not be written ({reason}); the "
+            "trials told so far are kept: --resume once the problem is fixed"
+        ) from None
+    finally:
+        if created and not (Path(out_dir) / DATABASE).exists():
+            (Path(out_dir) / "study.lock").unlink(missing_ok=True)
+            with contextlib.suppress(OSError):
+                Path(out_dir).rmdir()
+
+
+def _tune(plan, out_dir, resume, evaluator, on_trial, objective_function) -> TuningResult:
+    """:func:`run_tuning` once the study's directory is held and the scheduler reached."""
     from optuna.trial import TrialState
 
-    check_scheduler(scheduler, TuningError)
-    with dask_session(scheduler, workers, client) as dask:
-        evaluator = Evaluator(workers, dask)
-        study, _ = open_study(plan, out_dir, resume)
-        if not study.get_trials(deepcopy=False):  # trial 0: where the controller starts from
-            start = start_point(plan)
-            if start:
-                study.enqueue_trial(start)
-        while True:
-            complete = len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
-            if complete >= plan.trials:
-                break
-            batch = _next_batch(study, plan, complete)
-            gains_list = [dict(t.params) for t in batch]
-            if objective_function is not None:
-                values = [float(objective_function(g)) for g in gains_list]
-            else:
-                runs = evaluator(plan, gains_list, plan.training_indices())
-                values = [plan.objective(rows) for rows in runs]
-            for trial, value in zip(batch, values, strict=True):  # told in trial order
-                study.tell(trial.number, value)
-                complete += 1
-                if on_trial is not None:
-                    on_trial(complete, plan.trials, study.best_value)
+    study, _ = open_study(plan, out_dir, resume)
+    if not study.get_trials(deepcopy=False):  # trial 0: where the controller starts from
+        start = start_point(plan)
+        if start:
+            study.enqueue_trial(start)
+    while True:
+        complete = len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
+        if complete >= plan.trials:
+            break
+        batch = _next_batch(study, plan, complete)
+        gains_list = [dict(t.params) for t in batch]
+        if objective_function is not None:
+            values = [float(objective_function(g)) for g in gains_list]
+        else:
+            runs = evaluator(plan, gains_list, plan.training_indices())
+            values = [plan.objective(rows) for rows in runs]
+        for trial, value in zip(batch, values, strict=True):  # told in trial order
+            study.tell(trial.number, value)
+            complete += 1
+            if on_trial is not None:
+                on_trial(complete, plan.trials, study.best_value)
     best = study.best_trial
     return TuningResult(dict(best.params), float(best.value), plan.trials, study)
 

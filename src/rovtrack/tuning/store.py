@@ -1,0 +1,154 @@
+"""The study store ``DIR/study.db``: checked before Optuna opens it, written by one process.
+
+A tuning study is worth hours of simulation; this module gives it the guarantees a Monte Carlo
+campaign has (docs/tuning.md, "The study store"):
+
+- **Integrity on open** (:func:`check_database`): an existing ``study.db`` must be an SQLite
+  database that passes ``PRAGMA integrity_check``, holds Optuna's tables and a study named
+  :data:`STUDY_NAME`. A truncated, random, emptied or foreign file is refused naming the path,
+  and is never written to (Optuna would otherwise start a new study in it, or fail with a
+  traceback).
+- **One writer** (:class:`StudyLock`): ``DIR/study.lock`` is held (``flock``) for as long as a
+  study is open for writing; a second ``tune`` on the same ``--out`` is refused at once, naming
+  the process that holds it.
+- **Fingerprint**: the study's identity (:meth:`TuningPlan.identity
+  <rovtrack.tuning.study.TuningPlan.identity>`) includes the resolved vehicle and the SHA-256 of
+  every file the scenario reads (:mod:`rovtrack.store.fingerprint`), so ``--resume`` after the
+  vehicle file changed is refused with each difference named (:func:`differences`).
+"""
+
+from __future__ import annotations
+
+import os
+import sqlite3
+from pathlib import Path
+from typing import Any
+
+from ..errors import RovtrackError
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not POSIX
+    fcntl = None  # type: ignore[assignment]
+
+#: The name of the Optuna study inside ``study.db``.
+STUDY_NAME = "rovtrack-tune"
+#: The tables of Optuna's RDB storage that a study database must hold.
+OPTUNA_TABLES = frozenset({"studies", "trials", "trial_params", "trial_values", "version_info"})
+DATABASE = "study.db"
+LOCK = "study.lock"
+
+
+class TuningError(RovtrackError, ValueError):
+    """A tuning request that cannot be carried out (exit 2 in the CLI)."""
+
+
+class StudyStoreError(TuningError):
+    """``study.db`` cannot be used as asked: damaged, foreign, or held by another process
+    (exit status 2; the file is left as it is)."""
+
+
+def check_database(db: Path) -> None:
+    """Refuse an existing ``db`` that is not an intact rovtrack study (read-only check).
+
+    Raises :class:`StudyStoreError` naming ``db`` and what is wrong; opens nothing for writing.
+    """
+    db = Path(db)
+    advice = "it is left as it is; choose another --out (or move it away)"
+    try:
+        size = db.stat().st_size
+    except OSError as exc:
+        raise StudyStoreError(f"{db}: cannot be read ({exc.strerror or exc})") from None
+    if size == 0:
+        raise StudyStoreError(f"{db}: empty file, not a study; {advice}")
+    try:
+        with open(db, "rb") as fh:
+            header = fh.read(16)
+    except OSError as exc:
+        raise StudyStoreError(f"{db}: cannot be read ({exc.strerror or exc})") from None
+    if header != b"SQLite format 3\x00":
+        raise StudyStoreError(f"{db}: not an SQLite database; {advice}")
+    try:
+        connection = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
+        try:
+            verdict = connection.execute("PRAGMA integrity_check").fetchall()
+            tables = {row[0] for row in connection.execute(
+                "SELECT name FROM sqlite_master WHERE type = 'table'"
+            )}  # fmt: skip
+            names = (
+                {row[0] for row in connection.execute("SELECT study_name FROM studies")}
+                if "studies" in tables
+                else set()
+            )
+        finally:
+            connection.close()
+    except sqlite3.Error as exc:
+        raise StudyStoreError(f"{db}: damaged database ({exc}); {advice}") from None
+    if verdict != [("ok",)]:
+        first = verdict[0][0] if verdict else "no answer"
+        raise StudyStoreError(f"{db}: damaged database (integrity check: {first}); {advice}")
+    missing = sorted(OPTUNA_TABLES - tables)
+    if missing:
+        raise StudyStoreError(
+            f"{db}: not an Optuna study database (no table {', '.join(missing)}); {advice}"
+        )
+    if STUDY_NAME not in names:
+        found = ", ".join(sorted(names)) or "none"
+        raise StudyStoreError(f"{db}: holds no rovtrack study (studies in it: {found}); {advice}")
+
+
+class StudyLock:
+    """``DIR/study.lock``, held exclusively while a study is open for writing.
+
+    The lock is the kernel's (``flock``): it is released when the holder exits, however it
+    exits (``kill -9`` included), so a stale lock file never blocks a later run.
+    """
+
+    def __init__(self, out_dir: Path) -> None:
+        self.path = Path(out_dir) / LOCK
+        self._fd: int | None = None
+
+    def __enter__(self) -> StudyLock:
+        if fcntl is None:  # pragma: no cover
+            return self
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "another process"
+            os.close(fd)
+            raise StudyStoreError(
+                f"{self.path.parent}: the study is being written by process {holder}; wait for "
+                "it to finish (or stop it), then --resume"
+            ) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, str(os.getpid()).encode("ascii"), 0)
+        self._fd = fd
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if self._fd is not None:
+            os.close(self._fd)  # releases the lock
+            self._fd = None
+
+
+def differences(stored: Any, current: Any, path: str = "") -> list[str]:
+    """The key paths where two identities differ, each with both values (short), e.g.
+    ``files.vehicle.sha256`` or ``plants (study: 16, now: 32)``."""
+    if isinstance(stored, dict) and isinstance(current, dict):
+        out = []
+        for key in sorted(set(stored) | set(current), key=str):
+            sub = f"{path}.{key}" if path else str(key)
+            if key not in stored:
+                out.append(f"{sub} (not in the study)")
+            elif key not in current:
+                out.append(f"{sub} (only in the study)")
+            else:
+                out += differences(stored[key], current[key], sub)
+        return out
+    if stored == current:
+        return []
+    if isinstance(stored, (dict, list)) or isinstance(current, (dict, list)):
+        return [path]
+    text = f"{path} (study: {stored!r}, now: {current!r})"
+    return [text if len(text) <= 120 else path]
