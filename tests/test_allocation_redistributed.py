@@ -25,12 +25,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rovtrack.actuators.thrusters import (
+from rovtrack.actuators.allocation import (
     ALLOCATORS,
     PseudoInverseClipAllocator,
     RedistributedPseudoInverseAllocator,
-    ThrusterConfig,
 )
+from rovtrack.actuators.configuration import ThrusterConfig
 from rovtrack.errors import ScenarioError
 from rovtrack.metrics import compute_metrics
 from rovtrack.scenario import load_scenario

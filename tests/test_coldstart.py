@@ -120,12 +120,12 @@ def test_ctrl_c_during_a_cold_compile_exits_130_at_once_and_keeps_the_cache(tmp_
         from rovtrack.scenario import load_scenario
         from rovtrack.sim.engines import run_loop
         from rovtrack.vehicle import dof6
-        from rovtrack.actuators import thrusters
+        from rovtrack.actuators import allocation, dynamics
         from rovtrack.ocean import currents, faults, sensors
         from rovtrack.control import pid
         rmse = compute_metrics(run_loop(load_scenario("scenario-b").build("ndo-stdsmc")))["rmse"]
         laws = [dof6.derivative, dof6.derivative_in_current, currents.body_current,
-                sensors.measure, faults.deliver, thrusters.respond, thrusters.redistribute,
+                sensors.measure, faults.deliver, dynamics.respond, allocation.redistribute,
                 pid.command, pid.update]
         print(json.dumps({"unused": sum(len(law.signatures) for law in laws), "rmse": rmse}))
         """,

@@ -22,7 +22,7 @@ import pytest
 from typer.testing import CliRunner
 
 from oracle import rk4_step
-from rovtrack.actuators.thrusters import ThrusterConfig
+from rovtrack.actuators.configuration import ThrusterConfig
 from rovtrack.cli import app
 from rovtrack.errors import ScenarioError, SimulationDiverged
 from rovtrack.kinematics import euler_rate_matrix, rotation_matrix_zyx

@@ -9,7 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from oracle import rk4_step
-from rovtrack.actuators.thrusters import PseudoInverseClipAllocator, ThrusterConfig
+from rovtrack.actuators.allocation import PseudoInverseClipAllocator
+from rovtrack.actuators.configuration import ThrusterConfig
 from rovtrack.control.openloop import OpenLoop
 from rovtrack.kinematics import kinematic_matrix
 from rovtrack.ocean.disturbance import CableTMS, Constant, Sinusoid, SumOfDisturbances

@@ -193,7 +193,7 @@ def test_full_scenario_a_ndo_stdsmc(scenarios):
 
 def test_redistributed_allocation_and_anti_windup(scenarios):
     """Both options at once, under a saturating constant force, 20 s."""
-    from rovtrack.actuators.thrusters import RedistributedPseudoInverseAllocator
+    from rovtrack.actuators.allocation import RedistributedPseudoInverseAllocator
 
     for kind in CONTROLLERS:
         loop = scenarios["scenario-b"].build(kind, anti_windup="conditional")
@@ -462,7 +462,8 @@ def test_other_thruster_count(scenarios):
     """Six thrusters and runs of odd lengths (1, 7, 1333 steps)."""
     from dataclasses import replace
 
-    from rovtrack.actuators.thrusters import PseudoInverseClipAllocator, ThrusterConfig
+    from rovtrack.actuators.allocation import PseudoInverseClipAllocator
+    from rovtrack.actuators.configuration import ThrusterConfig
 
     sc = scenarios["scenario-b"]
     vehicle = replace(sc.vehicle, thrusters=sc.vehicle.thrusters[:6])

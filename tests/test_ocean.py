@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from rovtrack.actuators.thrusters import ThrusterConfig
+from rovtrack.actuators.configuration import ThrusterConfig
 from rovtrack.errors import ScenarioError
 from rovtrack.scenario import load_scenario
 from rovtrack.sim import simulate

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rovtrack.actuators.thrusters import ThrusterConfig
+from rovtrack.actuators.configuration import ThrusterConfig
 from rovtrack.errors import ScenarioError
 from rovtrack.scenario import load_scenario
 from rovtrack.sim import simulate

@@ -7,11 +7,11 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from rovtrack.actuators.thrusters import (
+from rovtrack.actuators.allocation import (
     PseudoInverseClipAllocator,
     RedistributedPseudoInverseAllocator,
-    ThrusterConfig,
 )
+from rovtrack.actuators.configuration import ThrusterConfig
 from rovtrack.vehicle import Thruster, load_preset
 
 force = st.lists(st.floats(-3e4, 3e4, allow_nan=False), min_size=4, max_size=4).map(np.array)

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from .actuators.thrusters import ThrusterConfig
+from .actuators.configuration import ThrusterConfig
 from .vehicle.model import build_model
 from .vehicle.params import Vehicle
 

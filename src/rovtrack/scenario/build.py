@@ -11,7 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from ..actuators.thrusters import ALLOCATORS, Allocator, ThrusterConfig
+from ..actuators.allocation import ALLOCATORS, Allocator
+from ..actuators.configuration import ThrusterConfig
 from ..control.registry import build_controller
 from ..errors import ScenarioError
 from ..ocean.disturbance import SumOfDisturbances
@@ -284,7 +285,7 @@ class Scenario:
     @cached_property
     def actuators(self):
         """The ``[actuators]`` thruster dynamics, or None (instantaneous thrusters)."""
-        from ..actuators.thrusters import ThrustCurve, ThrusterDynamics
+        from ..actuators.dynamics import ThrustCurve, ThrusterDynamics
 
         section = self.spec.actuators
         if section is None:

@@ -427,7 +427,7 @@ PerThruster = Annotated[Any, AfterValidator(_per_thruster)]
 
 
 class ThrustCurveSection(StrictModel):
-    """``[actuators.thrust_curve]``: thrust (N) against command (``rovtrack.actuators.thrusters.
+    """``[actuators.thrust_curve]``: thrust (N) against command (``rovtrack.actuators.dynamics.
     ThrustCurve``): ``command`` strictly increasing, ``thrust`` non-decreasing, the same length
     (at least 2); ``resolution`` the command quantum (0: continuous); ``scale`` the delivered
     thrust over the curve's (e.g. 0.86 for a battery below the curve's voltage)."""
@@ -439,7 +439,7 @@ class ThrustCurveSection(StrictModel):
 
     @model_validator(mode="after")
     def _curve(self) -> ThrustCurveSection:
-        from ..actuators.thrusters import ThrustCurve
+        from ..actuators.dynamics import ThrustCurve
 
         ThrustCurve(tuple(self.command), tuple(self.thrust), self.resolution, self.scale)
         return self
@@ -449,7 +449,7 @@ class ActuatorSection(StrictModel):
     """``[actuators]``: thruster dynamics (an option; without the table thrusters are
     instantaneous, paper mode). ``time_constant`` (s, first-order lag), ``rate_limit`` (N/s),
     ``deadband`` (N): one number for all thrusters or a list of one per thruster; 0 switches
-    an effect off (``rovtrack.actuators.thrusters.ThrusterDynamics``); ``thrust_curve``: the
+    an effect off (``rovtrack.actuators.dynamics.ThrusterDynamics``); ``thrust_curve``: the
     thrusters' static curve from command units (:class:`ThrustCurveSection`)."""
 
     time_constant: PerThruster = 0.0
@@ -464,7 +464,7 @@ class AllocationSection(StrictModel):
     ``kind = "pinv-clip"`` (paper mode, the default): ``u = clip(pinv(B_T) tau_c)``;
     ``"redistributed"``: the redistributed pseudo-inverse (saturated thrusters fixed at their
     limit, the rest re-solved by the others).
-    Classes: :data:`rovtrack.actuators.thrusters.ALLOCATORS`.
+    Classes: :data:`rovtrack.actuators.allocation.ALLOCATORS`.
     """
 
     kind: Literal["pinv-clip", "redistributed"] = "pinv-clip"

@@ -9,7 +9,7 @@ another kind's law.
 from __future__ import annotations
 
 from .._jit import law
-from ..actuators.thrusters import PINV_CLIP_TAG, REDISTRIBUTED_TAG, pinv_clip, redistributed
+from ..actuators.allocation import PINV_CLIP_TAG, REDISTRIBUTED_TAG, pinv_clip, redistributed
 from ..control import openloop, pid, sliding
 from ..ocean.disturbance import (
     BODY_FRAME,

@@ -16,7 +16,8 @@ from typing import NamedTuple
 import numpy as np
 
 from .._jit import law
-from ..actuators.thrusters import PINV_CLIP_TAG, dynamics_offset
+from ..actuators.allocation import PINV_CLIP_TAG
+from ..actuators.configuration import dynamics_offset
 from ..control.sliding import DSMC_TAG, NDO_STDSMC_TAG, STDSMC_TAG
 from ..metrics import A_THRUSTERS
 from ..ocean import currents, faults, sensors
@@ -112,7 +113,7 @@ class RunModel(NamedTuple):
     ints : the header (``I_*``).  sim : dt (s) and the divergence limits (``F_*``).
     plant : the plant's packed model (:mod:`rovtrack.vehicle.dof4` / ``dof6``).
     nominal : the 4-DoF model ``tau_L`` is measured against (docs/spec.md §4.1).
-    alloc : the allocator's block (:func:`rovtrack.actuators.thrusters.pack_block`); table : the
+    alloc : the allocator's block (:func:`rovtrack.actuators.configuration.pack_block`); table : the
         redistributed allocator's reduced pseudo-inverses (the whole batch's).
     dist_kinds : (q, 2) kind and frame tags; dist : (q, BLOCK_SIZE) their parameters.
     eta0, nu0 : initial state (n each).

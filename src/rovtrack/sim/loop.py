@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ..actuators.thrusters import Allocator
+from ..actuators.allocation import Allocator
 from ..control.base import Controller
 from ..errors import SimulationDiverged
 from ..kinematics import PITCH_SINGULARITY_MARGIN
@@ -118,7 +118,7 @@ class ClosedLoop:
     steps: int
     limits: DivergenceLimits = field(default_factory=DivergenceLimits)
     meta: dict[str, Any] = field(default_factory=dict)
-    #: Thruster dynamics (``rovtrack.actuators.thrusters.ThrusterDynamics``); None: instantaneous.
+    #: Thruster dynamics (``rovtrack.actuators.dynamics.ThrusterDynamics``); None: instantaneous.
     actuators: Any = None
     #: The ocean current (``rovtrack.ocean.currents.CurrentModel``); None: still water.
     current: Any = None

@@ -95,7 +95,7 @@ def _check_allocator(allocator) -> None:
     if component_tag(allocator) < 0:
         raise UnsupportedComponent(
             f"allocator {type(allocator).__qualname__} is not a built-in kind; use the kinds "
-            "of rovtrack.actuators.thrusters.ALLOCATORS"
+            "of rovtrack.actuators.allocation.ALLOCATORS"
         )
 
 
@@ -291,7 +291,7 @@ def _aware_allocator(allocator, fault_set, step: int, dt: float):
     """The run's allocator kind on the ``B_T`` an aware allocation uses from ``step`` on."""
     from dataclasses import replace
 
-    from ..actuators.thrusters import pack_block
+    from ..actuators.configuration import pack_block
 
     matrix, _ = fault_set.matrix_at(allocator.config.matrix, step, dt)
     aware = type(allocator)(replace(allocator.config, matrix=matrix))

@@ -44,7 +44,8 @@ import math
 import numpy as np
 
 from .._jit import law
-from ..actuators.thrusters import apply, dynamics_offset, respond, saturate_and_apply
+from ..actuators.configuration import apply, dynamics_offset, saturate_and_apply
+from ..actuators.dynamics import respond
 from ..kinematics import PITCH_SINGULARITY_MARGIN, wrap
 from ..metrics import accumulate
 from ..ocean import currents, faults, sensors
