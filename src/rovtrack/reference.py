@@ -18,8 +18,11 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from ._jit import law
+from .kinds import TRAJECTORIES
 
-WAYPOINTS_TAG, PAPER_A_TAG, PAPER_B_TAG = 0, 1, 2
+WAYPOINTS_TAG = TRAJECTORIES.tag("waypoints")
+PAPER_A_TAG = TRAJECTORIES.tag("paper-a")
+PAPER_B_TAG = TRAJECTORIES.tag("paper-b")
 
 
 @runtime_checkable

@@ -15,9 +15,11 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from .._jit import law
+from ..kinds import ALLOCATORS as ALLOCATOR_KINDS
 from .configuration import ThrusterConfig, frozen, pack_block, saturate_and_apply
 
-PINV_CLIP_TAG, REDISTRIBUTED_TAG = 0, 1
+PINV_CLIP_TAG = ALLOCATOR_KINDS.tag("pinv-clip")
+REDISTRIBUTED_TAG = ALLOCATOR_KINDS.tag("redistributed")
 
 
 @law(inline="ir")
@@ -216,7 +218,8 @@ class RedistributedPseudoInverseAllocator(PseudoInverseClipAllocator):
         return Allocation(u_cmd, u, tau, sat)
 
 
-#: ``[allocation] kind`` -> allocator class (each with its law's ``TAG``).
+#: ``[allocation] kind`` -> allocator class (each with its law's ``TAG``), from
+#: :data:`rovtrack.kinds.ALLOCATORS`.
 ALLOCATORS: dict[str, type] = {
-    cls.kind: cls for cls in (PseudoInverseClipAllocator, RedistributedPseudoInverseAllocator)
+    name: kind.resolve("factory") for name, kind in ALLOCATOR_KINDS.items()
 }

@@ -13,11 +13,14 @@ the values.
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
 from .._jit import law
+from ..kinds import CONTROLLERS
 
-OPEN_LOOP_TAG = 3
+OPEN_LOOP_TAG = CONTROLLERS.tag("open-loop")
 #: What a controller's command holds (shared with :mod:`rovtrack.sim.dispatch`).
 MODE_CONTROLLED, MODE_WRENCH, MODE_THRUST = 0, 1, 2
 P_MODE, P_COUNT, P_VALUES = 0, 1, 2
@@ -45,6 +48,10 @@ class OpenLoop:
     TAG = OPEN_LOOP_TAG
     has_observer = False
     state = np.zeros(0)
+    #: The settings a scenario may give (``[controller]`` keys): exactly one of them.
+    GAINS = ("tau", "u")
+    #: Nothing to tune.
+    TUNABLE: ClassVar[dict[str, tuple[float, float]]] = {}
 
     def __init__(self, model=None, sample_time: float = 0.01, tau=None, u=None) -> None:
         if (tau is None) == (u is None):

@@ -36,13 +36,16 @@ from typing import ClassVar
 import numpy as np
 
 from .._jit import law
+from ..kinds import CONTROLLERS
 from ..kinematics import wrap
 from ..vehicle import dof4
 from ..vehicle.model import VehicleModel
 from . import observer, windup
 from .base import CompiledController
 
-PID_TAG, NDO_PID_TAG, FL_PID_TAG = 4, 5, 6
+PID_TAG = CONTROLLERS.tag("pid")
+NDO_PID_TAG = CONTROLLERS.tag("ndo-pid")
+FL_PID_TAG = CONTROLLERS.tag("fl-pid")
 DEFAULT_BANDWIDTH = 0.5  # rad/s
 DEFAULT_DAMPING = 1.0
 ANTI_WINDUP = ("conditional", "none")

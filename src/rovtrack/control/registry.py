@@ -1,22 +1,47 @@
-"""The one table from controller ``kind`` to its class; users register their own here."""
+"""The one table from controller ``kind`` to its factory; users register their own here.
+
+The built-in entries are derived from :data:`rovtrack.kinds.CONTROLLERS` (each kind's
+``factory`` is its class); :func:`register_controller` adds a user's.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import inspect
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
 
+from .. import kinds
 from ..vehicle.model import VehicleModel
 from .base import Controller
 from .gains import TABLE2, SlidingModeGains
-from .openloop import OpenLoop
-from .pid import NDOPID, PID, FeedbackLinearizedPID
-from .sliding import DSMC, NDOSTDSMC, STDSMC
-
-#: A factory builds a controller from the nominal model, the sample time and gain overrides
-#: (the sliding-mode factories also take the option ``anti_windup``, not a gain).
-ControllerFactory = Callable[..., Controller]
+from .sliding import DoubleLoopSlidingMode
 
 
-def _sliding_factory(cls):
+@dataclass(frozen=True)
+class ControllerFactory:
+    """Builds a controller: ``factory(model, sample_time, **gains)``.
+
+    Attributes
+    ----------
+    kind : the ``[controller] kind``.
+    build : ``build(model, sample_time, **settings)`` returning a :class:`Controller`.
+    gain_names : the gains a scenario may set.
+    options : the settings that are not gains (``anti_windup``).
+    tunable : gain -> (low, high) a tuner searches in log space (``rovtrack tune``).
+    """
+
+    kind: str
+    build: Callable[..., Controller]
+    gain_names: tuple[str, ...] = ()
+    options: tuple[str, ...] = ()
+    tunable: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+
+    def __call__(self, model: VehicleModel, sample_time: float, **settings: Any) -> Controller:
+        return self.build(model, sample_time, **settings)
+
+
+def _sliding_mode(cls: type[DoubleLoopSlidingMode]) -> Callable[..., Controller]:
     def build(
         model: VehicleModel, sample_time: float, anti_windup: str = "none", **gains
     ) -> Controller:
@@ -24,49 +49,40 @@ def _sliding_factory(cls):
         return cls(model, gain_set, sample_time, anti_windup=anti_windup)
 
     build.__doc__ = cls.__doc__
-    build.gain_names = tuple(TABLE2[cls.kind])  # type: ignore[attr-defined]
-    build.tunable = dict(cls.TUNABLE)  # type: ignore[attr-defined]
-    build.options = ("anti_windup",)  # type: ignore[attr-defined]
     return build
 
 
-def _open_loop(model: VehicleModel, sample_time: float, tau=None, u=None) -> Controller:
-    return OpenLoop(model, sample_time, tau=tau, u=u)
-
-
-_open_loop.__doc__ = OpenLoop.__doc__
-_open_loop.gain_names = ("tau", "u")  # type: ignore[attr-defined]
-_open_loop.options = ()  # type: ignore[attr-defined]
-
-
-def _pid_factory(cls):
-    def build(model: VehicleModel, sample_time: float, **gains) -> Controller:
-        return cls(model, sample_time, **gains)
-
-    build.__doc__ = cls.__doc__
-    build.gain_names = cls.GAINS  # type: ignore[attr-defined]
-    build.tunable = dict(cls.TUNABLE)  # type: ignore[attr-defined]
-    build.options = ("anti_windup",)  # type: ignore[attr-defined]
-    return build
+def _built_in(kind: kinds.Kind) -> ControllerFactory:
+    """The factory of a built-in kind, from its class (``Kind.factory``)."""
+    cls = kind.resolve("factory")
+    if cls.kind != kind.name or cls.TAG != kind.tag:
+        raise RuntimeError(
+            f"{cls.__name__} declares kind {cls.kind!r}, TAG {cls.TAG}; rovtrack.kinds says "
+            f"{kind.name!r}, {kind.tag}"
+        )
+    if issubclass(cls, DoubleLoopSlidingMode):
+        return ControllerFactory(
+            kind.name,
+            _sliding_mode(cls),
+            tuple(TABLE2[kind.name]),
+            ("anti_windup",),
+            dict(cls.TUNABLE),
+        )
+    options = ("anti_windup",) if "anti_windup" in inspect.signature(cls).parameters else ()
+    return ControllerFactory(kind.name, cls, tuple(cls.GAINS), options, dict(cls.TUNABLE))
 
 
 #: THE controller kinds: ``[controller] kind`` -> factory (users add theirs with
 #: :func:`register_controller`).
-CONTROLLERS: dict[str, ControllerFactory] = {
-    "dsmc": _sliding_factory(DSMC),
-    "stdsmc": _sliding_factory(STDSMC),
-    "ndo-stdsmc": _sliding_factory(NDOSTDSMC),
-    "open-loop": _open_loop,
-    "pid": _pid_factory(PID),
-    "ndo-pid": _pid_factory(NDOPID),
-    "fl-pid": _pid_factory(FeedbackLinearizedPID),
+CONTROLLERS: dict[str, Callable[..., Controller]] = {
+    name: _built_in(kind) for name, kind in kinds.CONTROLLERS.items()
 }
 
 #: The paper's three controllers, in the order of its tables.
-PAPER_CONTROLLERS: tuple[str, ...] = ("dsmc", "stdsmc", "ndo-stdsmc")
+PAPER_CONTROLLERS: tuple[str, ...] = tuple(n for n, k in kinds.CONTROLLERS.items() if k.paper)
 
 
-def register_controller(kind: str, factory: ControllerFactory) -> None:
+def register_controller(kind: str, factory: Callable[..., Controller]) -> None:
     """Make ``kind`` available to scenario files and the CLI.
 
     ``factory(model, sample_time, **gains)`` must return an object passing

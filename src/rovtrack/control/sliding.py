@@ -36,6 +36,7 @@ import numpy as np
 
 from .._jit import law
 from .._shapes import vector
+from ..kinds import CONTROLLERS
 from ..kinematics import sign, signed_sqrt, wrap
 from ..vehicle import dof4
 from ..vehicle.model import VehicleModel
@@ -43,7 +44,9 @@ from . import observer, windup
 from .base import CompiledController
 from .gains import SlidingModeGains
 
-DSMC_TAG, STDSMC_TAG, NDO_STDSMC_TAG = 0, 1, 2
+DSMC_TAG = CONTROLLERS.tag("dsmc")
+STDSMC_TAG = CONTROLLERS.tag("stdsmc")
+NDO_STDSMC_TAG = CONTROLLERS.tag("ndo-stdsmc")
 #: The anti-windup schemes: ``"none"`` (paper mode) and ``"conditional"`` (clamping).
 ANTI_WINDUP = ("none", "conditional")
 #: The tolerance of conditional integration (``control/windup.py``), re-exported.

@@ -35,8 +35,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._jit import law, standard_normal
+from ..kinds import CURRENTS as CURRENT_KINDS
 
-NONE_TAG, CONSTANT_TAG, GAUSS_MARKOV_TAG = 0, 1, 2
+NONE_TAG = CURRENT_KINDS.tag("none")
+CONSTANT_TAG = CURRENT_KINDS.tag("constant")
+GAUSS_MARKOV_TAG = CURRENT_KINDS.tag("gauss-markov")
 C_KIND, C_MEAN, C_SIGMA, C_TIME = 0, 1, 4, 7
 BLOCK_SIZE = 8
 
@@ -60,7 +63,8 @@ class CurrentModel:
 
     def __post_init__(self) -> None:
         if self.kind not in CURRENTS:
-            raise ValueError(f"unknown current kind {self.kind!r} (expected one of {CURRENTS})")
+            known = ", ".join(CURRENTS)
+            raise ValueError(f"unknown current kind {self.kind!r} (expected one of: {known})")
         if not all(math.isfinite(v) for v in (*self.mean, *self.sigma)):
             raise ValueError("current: mean and sigma must be finite")
         if any(s < 0 for s in self.sigma):
@@ -80,8 +84,8 @@ class CurrentModel:
         return block
 
 
-#: ``[current] kind`` -> law tag.
-CURRENTS: dict[str, int] = {"constant": CONSTANT_TAG, "gauss-markov": GAUSS_MARKOV_TAG}
+#: ``[current] kind`` -> law tag (the kinds a scenario may name; :data:`rovtrack.kinds.CURRENTS`).
+CURRENTS: dict[str, int] = {k: CURRENT_KINDS.tag(k) for k in CURRENT_KINDS.selectable()}
 
 
 def no_current() -> np.ndarray:

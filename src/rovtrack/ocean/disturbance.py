@@ -19,13 +19,16 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from .._jit import law
+from ..kinds import DISTURBANCES
 from ..kinematics import transpose_rotate
 from ..vehicle import dof4, dof6
 
 #: Order of the 7 polynomial coefficients of one cable force component:
 #: ``f = c0 + cX X + cY Y + cZ Z + cXX X^2 + cYY Y^2 + cZZ Z^2``.
 CABLE_TERMS: tuple[str, ...] = ("1", "X", "Y", "Z", "X^2", "Y^2", "Z^2")
-CABLE_TAG, SINUSOID_TAG, CONSTANT_TAG = 0, 1, 2
+CABLE_TAG = DISTURBANCES.tag("cable-tms")
+SINUSOID_TAG = DISTURBANCES.tag("sinusoid")
+CONSTANT_TAG = DISTURBANCES.tag("constant")
 BODY_FRAME, INERTIAL_FRAME = 0, 1
 #: Floats per packed disturbance (the cable's 3 x 7 coefficients and moment arm is the largest).
 BLOCK_SIZE = 22

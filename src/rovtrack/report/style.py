@@ -15,18 +15,14 @@ from contextlib import contextmanager
 
 import matplotlib
 
-#: Okabe–Ito colours (colour-blind safe), one per paper controller.
+from ..kinds import CONTROLLERS
+
+#: Okabe–Ito colours (colour-blind safe), one per paper controller (:mod:`rovtrack.kinds`).
 CONTROLLER_COLORS: dict[str, str] = {
-    "dsmc": "#D55E00",  # vermillion
-    "stdsmc": "#0072B2",  # blue
-    "ndo-stdsmc": "#009E73",  # bluish green
+    name: k.colour for name, k in CONTROLLERS.items() if k.colour is not None
 }
-#: Display names of the controller kinds.
-CONTROLLER_NAMES: dict[str, str] = {
-    "dsmc": "DSMC",
-    "stdsmc": "STDSMC",
-    "ndo-stdsmc": "NDO-STDSMC",
-}
+#: Display names of the controller kinds (:mod:`rovtrack.kinds`).
+CONTROLLER_NAMES: dict[str, str] = {name: k.display for name, k in CONTROLLERS.items()}
 #: Colours for further runs (unknown controllers, repeated controllers in ``compare``).
 EXTRA_COLORS: tuple[str, ...] = (
     "#CC79A7",  # reddish purple

@@ -4,9 +4,9 @@ from .build import (
     Scenario,
     builtin_path,
     builtin_scenarios,
-    load_scenario,
     resolve_scenario_path,
 )
+from .loading import load_scenario
 
 __all__ = [
     "Scenario",

@@ -1,4 +1,4 @@
-"""Load a scenario file and build the closed loop it describes."""
+"""A validated scenario and the closed loop it builds (files are read by :mod:`.loading`)."""
 
 from __future__ import annotations
 
@@ -17,11 +17,9 @@ from ..control.registry import build_controller
 from ..errors import ScenarioError
 from ..ocean.disturbance import SumOfDisturbances
 from ..sim.loop import ClosedLoop
-from ..validation import read_toml
-from ..vehicle.loader import check_physical, check_physical_6dof, load_preset, load_vehicle_file
 from ..vehicle.model import VehicleModel, build_model
-from ..vehicle.params import OVERRIDABLE_6DOF, Vehicle
-from .schema import ScenarioFile, parse_controller, parse_scenario
+from ..vehicle.params import Vehicle
+from .schema import ScenarioFile, parse_controller
 
 BUILTIN_PACKAGE = "rovtrack.scenario.builtin"
 
@@ -362,95 +360,3 @@ class Scenario:
             for name in shared:
                 copy.__dict__[name] = getattr(self, name)  # computed once, on the original
         return copy
-
-
-def load_scenario(name_or_path: str | Path) -> Scenario:
-    """Read and validate a scenario file (or built-in name); raise :class:`ScenarioError`."""
-    path = resolve_scenario_path(name_or_path)
-    source = str(path)
-    if not path.exists():
-        raise ScenarioError(
-            source, "", f"file not found (built-in scenarios: {', '.join(builtin_scenarios())})"
-        )
-    raw = read_toml(path)
-    top, trajectory, disturbances, controller = parse_scenario(raw, source)
-    vehicle = _vehicle(top, path)
-    _check_dof(top, disturbances, vehicle, source)
-    scenario = Scenario(source, top, trajectory, tuple(disturbances), controller, vehicle, raw)
-    scenario.actuators  # noqa: B018 -- checks [actuators] against the vehicle now
-    scenario.sensors  # noqa: B018 -- and [sensors], [[fault]] against the vehicle and dt
-    scenario.faults  # noqa: B018
-    return scenario
-
-
-_STATE_NAMES = {
-    4: ("x, y, z, psi", "u, v, w, r"),
-    6: ("x, y, z, phi, theta, psi", "u, v, w, p, q, r"),
-}
-
-
-def _check_dof(top: ScenarioFile, disturbances, vehicle: Vehicle, source: str) -> None:
-    """Vectors sized by the vehicle: ``[initial]`` one entry per DoF; forces 4 or the DoF."""
-    dof = vehicle.dof
-    for key, names in zip(("eta", "nu"), _STATE_NAMES[dof], strict=True):
-        values = getattr(top.initial, key)
-        if values is not None and len(values) != dof:
-            raise ScenarioError(
-                source,
-                f"initial.{key}",
-                f"expected {dof} numbers ({names}) for the {dof}-DoF vehicle "
-                f"{vehicle.name!r}, got {len(values)}",
-            )
-    randomization = top.uncertainty.initial
-    for key, names in zip(("eta", "nu"), _STATE_NAMES[dof], strict=True):
-        values = getattr(randomization, key, None) if randomization is not None else None
-        if values is not None and len(values) != dof:
-            raise ScenarioError(
-                source,
-                f"uncertainty.initial.{key}",
-                f"expected {dof} numbers (half-widths of {names}) for the {dof}-DoF vehicle "
-                f"{vehicle.name!r}, got {len(values)}",
-            )
-    for i, d in enumerate(disturbances):
-        for key in ("amplitude", "omega", "phase", "value"):
-            values = getattr(d, key, None)
-            if values is not None and len(values) not in (4, dof):
-                raise ScenarioError(
-                    source,
-                    f"disturbance[{i}].{key}",
-                    f"expected 4 numbers (X, Y, Z, N) for the 4-DoF vehicle {vehicle.name!r}, "
-                    f"got {len(values)}",
-                )
-
-
-def _vehicle(top: ScenarioFile, scenario_path: Path) -> Vehicle:
-    section = top.vehicle
-    if section.file is not None:
-        vehicle_path = Path(section.file)
-        if not vehicle_path.is_absolute():
-            vehicle_path = scenario_path.parent / vehicle_path
-        vehicle = load_vehicle_file(vehicle_path)
-    else:
-        try:
-            vehicle = load_preset(section.preset)
-        except ScenarioError as exc:
-            raise ScenarioError(str(scenario_path), "vehicle.preset", exc.expected) from None
-    overrides = section.overrides()
-    if overrides:
-        allowed = (
-            OVERRIDABLE_6DOF
-            if vehicle.dof == 6
-            else tuple(f for f in vehicle.params.__dataclass_fields__)
-        )
-        for key in overrides:
-            if key not in allowed:
-                raise ScenarioError(
-                    str(scenario_path),
-                    f"vehicle.{key}",
-                    f"not a parameter of the {vehicle.dof}-DoF vehicle {vehicle.name!r} "
-                    f"(overridable: {', '.join(allowed)})",
-                )
-        vehicle = vehicle.with_params(vehicle.params.replace(**overrides))
-        check = check_physical_6dof if vehicle.dof == 6 else check_physical
-        check(vehicle.params, str(scenario_path), "vehicle")
-    return vehicle

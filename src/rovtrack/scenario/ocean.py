@@ -13,6 +13,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import AfterValidator, Field, model_validator
 
+from ..kinds import CURRENTS
 from ..validation import Number, StrictModel, short_repr
 
 NonNegative = Annotated[Number, Field(ge=0.0)]
@@ -54,7 +55,7 @@ class CurrentSection(StrictModel):
     NED component) and ``time_constant`` (s).
     """
 
-    kind: Literal["constant", "gauss-markov"]
+    kind: Literal[CURRENTS.using("CurrentSection")]
     speed: NonNegative = 0.0
     direction_deg: Number = 0.0
     vertical_deg: Annotated[Number, Field(ge=-90.0, le=90.0)] = 0.0

@@ -2,7 +2,8 @@
 
 Unknown keys, wrong types, wrong vector lengths and non-physical values are errors that name the
 file and the key path. Tables chosen by a ``kind`` tag (trajectory, disturbance, controller) are
-dispatched through one explicit ``kind -> model`` table each.
+validated by the model their kind names; the ``kind -> model`` tables here are derived from
+:mod:`rovtrack.kinds` (the models are in :mod:`.components`).
 """
 
 from __future__ import annotations
@@ -11,10 +12,22 @@ from typing import Annotated, Any, Literal
 
 from pydantic import AfterValidator, Field, model_validator
 
+from .. import kinds
 from ..errors import ScenarioError
-from ..ocean.disturbance import CableTMS, Constant, Sinusoid
-from ..reference import PaperA, PaperB, Waypoints
-from ..validation import Number, StrictModel, Vec4, VecDof, short_repr, validate
+from ..validation import Number, StrictModel, VecDof, short_repr, validate
+from .components import (  # noqa: F401 -- re-exported: the models of the tagged tables
+    MAX_GAIN,
+    CableDisturbance,
+    ConstantDisturbance,
+    OpenLoopController,
+    PaperATrajectory,
+    PaperBTrajectory,
+    PIDController,
+    SinusoidDisturbance,
+    SlidingModeController,
+    WaypointsTrajectory,
+    _gain,
+)
 from .ocean import (
     ActuatorRandomization,
     CurrentRandomization,
@@ -32,39 +45,17 @@ from .ocean import (
 MAX_STEPS = 100_000_000
 #: Largest campaign seed: seeds are stored in int64 columns of campaign tables.
 MAX_SEED = 2**63 - 1
-#: Largest magnitude of a gain (anything larger is not a float, or is infinite once squared).
-MAX_GAIN = 1e300
 
 PositiveNumber = Annotated[Number, Field(gt=0.0)]
 NonNegativeNumber = Annotated[Number, Field(ge=0.0)]
 
-
-def _seven(values: list[float]) -> list[float]:
-    if len(values) != 7:
-        raise ValueError(
-            f"expected a list of 7 numbers (terms 1, X, Y, Z, X², Y², Z²), got {len(values)}"
-        )
-    return values
-
-
-def _gain(value: Any) -> float | list[float]:
-    values = value if isinstance(value, list) else [value]
-    if isinstance(value, list) and len(values) != 4:
-        raise ValueError(f"expected a number or a list of 4 numbers, got {len(values)} numbers")
-    for v in values:
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            got = short_repr(value)
-            raise ValueError(f"expected a number or a list of 4 numbers, got {got}")
-        if not (v >= 0.0 and v != float("inf")):
-            raise ValueError(f"expected a finite gain >= 0, got {short_repr(value)}")
-        if v > MAX_GAIN:  # also an int too large for a float
-            raise ValueError(f"expected a gain <= {MAX_GAIN:g}, got {short_repr(value)}")
-    return [float(v) for v in values] if isinstance(value, list) else float(value)
-
-
-Poly7 = Annotated[list[Number], AfterValidator(_seven)]
-#: A controller gain: one non-negative number for all 4 DoF, or a list of 4.
-Gain = Annotated[Any, AfterValidator(_gain)]
+#: THE trajectory kinds: ``[trajectory] kind`` -> its table's model (``.build()`` makes it).
+TRAJECTORIES: dict[str, type[StrictModel]] = kinds.TRAJECTORIES.models()
+#: THE disturbance kinds: ``[[disturbance]] kind`` -> its table's model (``.build()``).
+DISTURBANCES: dict[str, type[StrictModel]] = kinds.DISTURBANCES.models()
+#: THE built-in controller tables: ``[controller] kind`` -> its model. Kinds registered by
+#: users (``rovtrack.control.register_controller``) validate their own gains.
+CONTROLLER_TABLES: dict[str, type[StrictModel]] = kinds.CONTROLLERS.models()
 
 
 class VehicleSection(StrictModel):
@@ -214,206 +205,6 @@ class InitialSection(StrictModel):
         return (self.eta or [0.0] * dof, self.nu or [0.0] * dof)
 
 
-# -- trajectory -------------------------------------------------------------------------------
-class PaperATrajectory(StrictModel):
-    """Scenario A's path; ``depth_offset`` (m) shifts z_d down (0 = spec; see ``PaperA``)."""
-
-    kind: Literal["paper-a"]
-    depth_offset: Number = 0.0
-
-    def build(self) -> PaperA:
-        return PaperA(self.depth_offset)
-
-
-class PaperBTrajectory(StrictModel):
-    """Scenario B's path (docs/spec.md §3.2)."""
-
-    kind: Literal["paper-b"]
-
-    def build(self) -> PaperB:
-        return PaperB()
-
-
-class WaypointsTrajectory(StrictModel):
-    """Timed poses, linearly interpolated; held with zero velocity after the last."""
-
-    kind: Literal["waypoints"]
-    t: Annotated[list[Number], Field(min_length=1)]
-    eta: Annotated[list[Vec4], Field(min_length=1)]
-
-    @model_validator(mode="after")
-    def _consistent(self) -> WaypointsTrajectory:
-        if len(self.t) != len(self.eta):
-            raise ValueError(
-                f"expected as many poses in eta as times in t ({len(self.t)}), got {len(self.eta)}"
-            )
-        if any(b <= a for a, b in zip(self.t, self.t[1:], strict=False)):
-            raise ValueError("expected strictly increasing times in t")
-        return self
-
-    def build(self) -> Waypoints:
-        return Waypoints(self.t, self.eta)
-
-
-#: THE trajectory kinds: ``[trajectory] kind`` -> its table's model (``.build()`` makes it).
-TRAJECTORIES: dict[str, type[StrictModel]] = {
-    "paper-a": PaperATrajectory,
-    "paper-b": PaperBTrajectory,
-    "waypoints": WaypointsTrajectory,
-}
-
-
-# -- disturbances -----------------------------------------------------------------------------
-class SinusoidDisturbance(StrictModel):
-    """``amplitude * sin(omega t + phase)`` per axis; N, N m; rad/s; rad.
-
-    4 entries are ``[X, Y, Z, N]`` (any vehicle), 6 entries ``[X, Y, Z, K, M, N]`` (6 DoF).
-    """
-
-    kind: Literal["sinusoid"]
-    amplitude: VecDof
-    omega: VecDof
-    phase: VecDof | None = None
-    frame: Literal["body", "inertial"] = "body"
-
-    @model_validator(mode="after")
-    def _lengths(self) -> SinusoidDisturbance:
-        phase = self.phase or self.amplitude
-        if not len(self.amplitude) == len(self.omega) == len(phase):
-            raise ValueError("expected amplitude, omega and phase of the same length")
-        return self
-
-    def build(self) -> Sinusoid:
-        return Sinusoid(self.amplitude, self.omega, self.phase, self.frame)
-
-
-class ConstantDisturbance(StrictModel):
-    """A constant force; ``value`` as a sinusoid's amplitude (4 or 6 entries)."""
-
-    kind: Literal["constant"]
-    value: VecDof
-    frame: Literal["body", "inertial"] = "body"
-
-    def build(self) -> Constant:
-        return Constant(self.value, self.frame)
-
-
-class CableDisturbance(StrictModel):
-    """TMS cable force (spec §3.1): polynomial coefficients of f_X, f_Y, f_Z in (X, Y, Z)."""
-
-    kind: Literal["cable-tms"]
-    fx: Poly7 = list(CableTMS.PAPER_FX)
-    fy: Poly7 = list(CableTMS.PAPER_FY)
-    fz: Poly7 = list(CableTMS.PAPER_FZ)
-    moment_arm: Number = CableTMS.PAPER_MOMENT_ARM
-    frame: Literal["inertial", "body"] = "inertial"
-
-    def build(self) -> CableTMS:
-        return CableTMS(self.fx, self.fy, self.fz, self.moment_arm, self.frame)
-
-
-#: THE disturbance kinds: ``[[disturbance]] kind`` -> its table's model (``.build()``).
-DISTURBANCES: dict[str, type[StrictModel]] = {
-    "sinusoid": SinusoidDisturbance,
-    "constant": ConstantDisturbance,
-    "cable-tms": CableDisturbance,
-}
-
-
-# -- controller -------------------------------------------------------------------------------
-class SlidingModeController(StrictModel):
-    """Gains of DSMC / STDSMC / NDO-STDSMC; each a scalar or a 4-vector, defaults Table 2.
-
-    ``anti_windup`` (an option, not a gain): ``"none"`` (paper mode, the default) or
-    ``"conditional"`` (conditional integration; ``docs/anti_windup.md``).
-    """
-
-    kind: Literal["dsmc", "stdsmc", "ndo-stdsmc"]
-    anti_windup: Literal["none", "conditional"] | None = None
-    gamma1: Gain | None = None
-    gamma2: Gain | None = None
-    rho1: Gain | None = None
-    rho2: Gain | None = None
-    rho3: Gain | None = None
-    k: Gain | None = None
-    K: Gain | None = None
-
-    def gains(self) -> dict[str, Any]:
-        """The gains the table sets (``kind`` and options excluded)."""
-        options = ("kind", "anti_windup")
-        return {k: v for k, v in self.model_dump().items() if k not in options and v is not None}
-
-    def options(self) -> dict[str, Any]:
-        """The non-gain options the table sets (``anti_windup``)."""
-        return {} if self.anti_windup is None else {"anti_windup": self.anti_windup}
-
-
-class OpenLoopController(StrictModel):
-    """``kind = "open-loop"``: a constant body wrench ``tau`` (one value per DoF of the vehicle,
-    N and N m, allocated like any command) or constant thrusts ``u`` (one per thruster, N,
-    clipped to the limits and applied directly); exactly one of them."""
-
-    kind: Literal["open-loop"]
-    tau: list[Number] | None = None
-    u: list[Number] | None = None
-
-    @model_validator(mode="after")
-    def _one(self) -> OpenLoopController:
-        if (self.tau is None) == (self.u is None):
-            raise ValueError("expected exactly one of tau (a body wrench) or u (thrusts)")
-        if len(self.tau or self.u) == 0:
-            raise ValueError("expected at least one value")
-        return self
-
-    def gains(self) -> dict[str, Any]:
-        return {"tau": self.tau} if self.tau is not None else {"u": self.u}
-
-    def options(self) -> dict[str, Any]:
-        return {}
-
-
-class PIDController(StrictModel):
-    """``kind = "pid" | "ndo-pid" | "fl-pid"`` (``control/pid.py``): ``kp``, ``ki``, ``kd`` (a
-    number or 4; default from ``bandwidth`` (rad/s) and ``damping`` by the stated rule), ``K``
-    (the observer's, ``ndo-pid`` only) and ``anti_windup`` (``"conditional"``, the default, or
-    ``"none"``)."""
-
-    kind: Literal["pid", "ndo-pid", "fl-pid"]
-    kp: Gain | None = None
-    ki: Gain | None = None
-    kd: Gain | None = None
-    bandwidth: PositiveNumber | None = None
-    damping: PositiveNumber | None = None
-    K: Gain | None = None
-    anti_windup: Literal["conditional", "none"] | None = None
-
-    @model_validator(mode="after")
-    def _observer_gain(self) -> PIDController:
-        if self.K is not None and self.kind != "ndo-pid":
-            raise ValueError(f"K is the observer's gain: only ndo-pid has it, not {self.kind}")
-        return self
-
-    def gains(self) -> dict[str, Any]:
-        names = ("kp", "ki", "kd", "bandwidth", "damping", "K")
-        return {k: getattr(self, k) for k in names if getattr(self, k) is not None}
-
-    def options(self) -> dict[str, Any]:
-        return {} if self.anti_windup is None else {"anti_windup": self.anti_windup}
-
-
-#: THE built-in controller tables: ``[controller] kind`` -> its model. Kinds registered by
-#: users (``rovtrack.control.register_controller``) validate their own gains.
-CONTROLLER_TABLES: dict[str, type[StrictModel]] = {
-    "dsmc": SlidingModeController,
-    "stdsmc": SlidingModeController,
-    "ndo-stdsmc": SlidingModeController,
-    "open-loop": OpenLoopController,
-    "pid": PIDController,
-    "ndo-pid": PIDController,
-    "fl-pid": PIDController,
-}
-
-
 def _per_thruster(value: Any) -> float | list[float]:
     values = value if isinstance(value, list) else [value]
     for v in values:
@@ -467,7 +258,7 @@ class AllocationSection(StrictModel):
     Classes: :data:`rovtrack.actuators.allocation.ALLOCATORS`.
     """
 
-    kind: Literal["pinv-clip", "redistributed"] = "pinv-clip"
+    kind: Literal[kinds.ALLOCATORS.using("AllocationSection")] = "pinv-clip"
     #: Whether the allocation knows of the ``[[fault]]`` s (``rovtrack.ocean.faults``).
     faults: FaultAwareness = "unaware"
 
@@ -527,22 +318,31 @@ class ScenarioFile(StrictModel):
         return self
 
 
-def validate_tagged(
-    data: dict[str, Any], models: dict[str, type[StrictModel]], source: str, path: str
-):
-    """Validate a ``kind``-tagged table against the model its tag names."""
+def checked_kind(data: dict[str, Any], known, source: str, path: str, family: str) -> str:
+    """The ``kind`` of a tagged table, which must be one of ``known``; else a
+    :class:`ScenarioError` at ``path.kind`` naming the known kinds (``family``: e.g.
+    ``"trajectory"``)."""
     kind = data.get("kind")
     if kind is None:
         raise ScenarioError(
-            source, f"{path}.kind", f"missing required key (one of: {', '.join(models)})"
+            source, f"{path}.kind", f"missing required key (one of: {', '.join(known)})"
         )
-    if not isinstance(kind, str) or kind not in models:
-        what = "unknown kind" if isinstance(kind, str) else "expected a string, got"
+    if not isinstance(kind, str) or kind not in known:
+        what = f"unknown {family} kind" if isinstance(kind, str) else "expected a string, got"
         raise ScenarioError(
             source,
             f"{path}.kind",
-            f"{what} {short_repr(kind)} (expected one of: {', '.join(models)})",
+            f"{what} {short_repr(kind)} (expected one of: {', '.join(known)})",
         )
+    return kind
+
+
+def validate_tagged(
+    data: dict[str, Any], family: kinds.KindTable, source: str, path: str
+) -> StrictModel:
+    """Validate a ``kind``-tagged table of ``family`` against the model its kind names."""
+    models = family.models()
+    kind = checked_kind(data, models, source, path, family.family)
     return validate(models[kind], data, source, path)
 
 
@@ -554,9 +354,9 @@ def parse_scenario(data: dict[str, Any], source: str):
     (ScenarioFile, trajectory model, list of disturbance models, controller model or dict)
     """
     top = validate(ScenarioFile, data, source)
-    trajectory = validate_tagged(top.trajectory, TRAJECTORIES, source, "trajectory")
+    trajectory = validate_tagged(top.trajectory, kinds.TRAJECTORIES, source, "trajectory")
     disturbances = [
-        validate_tagged(d, DISTURBANCES, source, f"disturbance[{i}]")
+        validate_tagged(d, kinds.DISTURBANCES, source, f"disturbance[{i}]")
         for i, d in enumerate(top.disturbance)
     ]
     controller = parse_controller(top.controller, source)
@@ -568,18 +368,7 @@ def parse_controller(data: dict[str, Any], source: str, path: str = "controller"
     from ..control.gains import TABLE2
     from ..control.registry import CONTROLLERS
 
-    kind = data.get("kind")
-    if kind is None:
-        raise ScenarioError(
-            source, f"{path}.kind", f"missing required key (one of: {', '.join(CONTROLLERS)})"
-        )
-    if not isinstance(kind, str) or kind not in CONTROLLERS:
-        what = "unknown controller kind" if isinstance(kind, str) else "expected a string, got"
-        raise ScenarioError(
-            source,
-            f"{path}.kind",
-            f"{what} {short_repr(kind)} (expected one of: {', '.join(CONTROLLERS)})",
-        )
+    kind = checked_kind(data, CONTROLLERS, source, path, "controller")
     table = CONTROLLER_TABLES.get(kind)
     if table is None:  # a user-registered controller: its factory validates its own gains
         return data

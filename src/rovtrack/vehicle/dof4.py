@@ -18,8 +18,9 @@ import math
 import numpy as np
 
 from .._jit import law
+from ..kinds import PLANTS
 
-TAG = 0
+TAG = PLANTS.tag("dof4")
 DOF = 4
 #: Offsets in the packed model: diag M, linear damping, quadratic damping, restoring g.
 MASS, LINEAR, QUADRATIC, RESTORING = 0, 4, 8, 12

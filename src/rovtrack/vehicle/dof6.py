@@ -20,9 +20,10 @@ import math
 import numpy as np
 
 from .._jit import law
+from ..kinds import PLANTS
 from ..kinematics import euler_rates, rotation_zyx
 
-TAG = 1
+TAG = PLANTS.tag("dof6")
 DOF = 6
 M_RB, M_A, M_INV, LINEAR, QUADRATIC, WEIGHT, BUOYANCY, R_G, R_B = (
     0,

@@ -1,0 +1,222 @@
+"""The scenario tables chosen by a ``kind`` key: trajectories, disturbances, controllers.
+
+Each model is the :attr:`rovtrack.kinds.Kind.model` of its kinds; its ``kind`` key accepts
+exactly the kinds of :mod:`rovtrack.kinds` that name it (``KindTable.using``), so a kind is
+declared once, in :mod:`rovtrack.kinds`. ``.build()`` makes a trajectory's or a
+disturbance's component; a controller table gives its ``gains()`` and ``options()``.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import AfterValidator, Field, model_validator
+
+from ..kinds import CONTROLLERS, DISTURBANCES, TRAJECTORIES
+from ..ocean.disturbance import CableTMS, Constant, Sinusoid
+from ..reference import PaperA, PaperB, Waypoints
+from ..validation import Number, StrictModel, Vec4, VecDof, short_repr
+
+#: Largest magnitude of a gain (anything larger is not a float, or is infinite once squared).
+MAX_GAIN = 1e300
+
+PositiveNumber = Annotated[Number, Field(gt=0.0)]
+
+
+def _seven(values: list[float]) -> list[float]:
+    if len(values) != 7:
+        raise ValueError(
+            f"expected a list of 7 numbers (terms 1, X, Y, Z, X², Y², Z²), got {len(values)}"
+        )
+    return values
+
+
+def _gain(value: Any) -> float | list[float]:
+    values = value if isinstance(value, list) else [value]
+    if isinstance(value, list) and len(values) != 4:
+        raise ValueError(f"expected a number or a list of 4 numbers, got {len(values)} numbers")
+    for v in values:
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            got = short_repr(value)
+            raise ValueError(f"expected a number or a list of 4 numbers, got {got}")
+        if not (v >= 0.0 and v != float("inf")):
+            raise ValueError(f"expected a finite gain >= 0, got {short_repr(value)}")
+        if v > MAX_GAIN:  # also an int too large for a float
+            raise ValueError(f"expected a gain <= {MAX_GAIN:g}, got {short_repr(value)}")
+    return [float(v) for v in values] if isinstance(value, list) else float(value)
+
+
+Poly7 = Annotated[list[Number], AfterValidator(_seven)]
+#: A controller gain: one non-negative number for all 4 DoF, or a list of 4.
+Gain = Annotated[Any, AfterValidator(_gain)]
+
+
+# -- trajectory -------------------------------------------------------------------------------
+class PaperATrajectory(StrictModel):
+    """Scenario A's path; ``depth_offset`` (m) shifts z_d down (0 = spec; see ``PaperA``)."""
+
+    kind: Literal[TRAJECTORIES.using("PaperATrajectory")]
+    depth_offset: Number = 0.0
+
+    def build(self) -> PaperA:
+        return PaperA(self.depth_offset)
+
+
+class PaperBTrajectory(StrictModel):
+    """Scenario B's path (docs/spec.md §3.2)."""
+
+    kind: Literal[TRAJECTORIES.using("PaperBTrajectory")]
+
+    def build(self) -> PaperB:
+        return PaperB()
+
+
+class WaypointsTrajectory(StrictModel):
+    """Timed poses, linearly interpolated; held with zero velocity after the last."""
+
+    kind: Literal[TRAJECTORIES.using("WaypointsTrajectory")]
+    t: Annotated[list[Number], Field(min_length=1)]
+    eta: Annotated[list[Vec4], Field(min_length=1)]
+
+    @model_validator(mode="after")
+    def _consistent(self) -> WaypointsTrajectory:
+        if len(self.t) != len(self.eta):
+            raise ValueError(
+                f"expected as many poses in eta as times in t ({len(self.t)}), got {len(self.eta)}"
+            )
+        if any(b <= a for a, b in zip(self.t, self.t[1:], strict=False)):
+            raise ValueError("expected strictly increasing times in t")
+        return self
+
+    def build(self) -> Waypoints:
+        return Waypoints(self.t, self.eta)
+
+
+# -- disturbances -----------------------------------------------------------------------------
+class SinusoidDisturbance(StrictModel):
+    """``amplitude * sin(omega t + phase)`` per axis; N, N m; rad/s; rad.
+
+    4 entries are ``[X, Y, Z, N]`` (any vehicle), 6 entries ``[X, Y, Z, K, M, N]`` (6 DoF).
+    """
+
+    kind: Literal[DISTURBANCES.using("SinusoidDisturbance")]
+    amplitude: VecDof
+    omega: VecDof
+    phase: VecDof | None = None
+    frame: Literal["body", "inertial"] = "body"
+
+    @model_validator(mode="after")
+    def _lengths(self) -> SinusoidDisturbance:
+        phase = self.phase or self.amplitude
+        if not len(self.amplitude) == len(self.omega) == len(phase):
+            raise ValueError("expected amplitude, omega and phase of the same length")
+        return self
+
+    def build(self) -> Sinusoid:
+        return Sinusoid(self.amplitude, self.omega, self.phase, self.frame)
+
+
+class ConstantDisturbance(StrictModel):
+    """A constant force; ``value`` as a sinusoid's amplitude (4 or 6 entries)."""
+
+    kind: Literal[DISTURBANCES.using("ConstantDisturbance")]
+    value: VecDof
+    frame: Literal["body", "inertial"] = "body"
+
+    def build(self) -> Constant:
+        return Constant(self.value, self.frame)
+
+
+class CableDisturbance(StrictModel):
+    """TMS cable force (spec §3.1): polynomial coefficients of f_X, f_Y, f_Z in (X, Y, Z)."""
+
+    kind: Literal[DISTURBANCES.using("CableDisturbance")]
+    fx: Poly7 = list(CableTMS.PAPER_FX)
+    fy: Poly7 = list(CableTMS.PAPER_FY)
+    fz: Poly7 = list(CableTMS.PAPER_FZ)
+    moment_arm: Number = CableTMS.PAPER_MOMENT_ARM
+    frame: Literal["inertial", "body"] = "inertial"
+
+    def build(self) -> CableTMS:
+        return CableTMS(self.fx, self.fy, self.fz, self.moment_arm, self.frame)
+
+
+# -- controller -------------------------------------------------------------------------------
+class SlidingModeController(StrictModel):
+    """Gains of DSMC / STDSMC / NDO-STDSMC; each a scalar or a 4-vector, defaults Table 2.
+
+    ``anti_windup`` (an option, not a gain): ``"none"`` (paper mode, the default) or
+    ``"conditional"`` (conditional integration; ``docs/anti_windup.md``).
+    """
+
+    kind: Literal[CONTROLLERS.using("SlidingModeController")]
+    anti_windup: Literal["none", "conditional"] | None = None
+    gamma1: Gain | None = None
+    gamma2: Gain | None = None
+    rho1: Gain | None = None
+    rho2: Gain | None = None
+    rho3: Gain | None = None
+    k: Gain | None = None
+    K: Gain | None = None
+
+    def gains(self) -> dict[str, Any]:
+        """The gains the table sets (``kind`` and options excluded)."""
+        options = ("kind", "anti_windup")
+        return {k: v for k, v in self.model_dump().items() if k not in options and v is not None}
+
+    def options(self) -> dict[str, Any]:
+        """The non-gain options the table sets (``anti_windup``)."""
+        return {} if self.anti_windup is None else {"anti_windup": self.anti_windup}
+
+
+class OpenLoopController(StrictModel):
+    """``kind = "open-loop"``: a constant body wrench ``tau`` (one value per DoF of the vehicle,
+    N and N m, allocated like any command) or constant thrusts ``u`` (one per thruster, N,
+    clipped to the limits and applied directly); exactly one of them."""
+
+    kind: Literal[CONTROLLERS.using("OpenLoopController")]
+    tau: list[Number] | None = None
+    u: list[Number] | None = None
+
+    @model_validator(mode="after")
+    def _one(self) -> OpenLoopController:
+        if (self.tau is None) == (self.u is None):
+            raise ValueError("expected exactly one of tau (a body wrench) or u (thrusts)")
+        if len(self.tau or self.u) == 0:
+            raise ValueError("expected at least one value")
+        return self
+
+    def gains(self) -> dict[str, Any]:
+        return {"tau": self.tau} if self.tau is not None else {"u": self.u}
+
+    def options(self) -> dict[str, Any]:
+        return {}
+
+
+class PIDController(StrictModel):
+    """``kind = "pid" | "ndo-pid" | "fl-pid"`` (``control/pid.py``): ``kp``, ``ki``, ``kd`` (a
+    number or 4; default from ``bandwidth`` (rad/s) and ``damping`` by the stated rule), ``K``
+    (the observer's, ``ndo-pid`` only) and ``anti_windup`` (``"conditional"``, the default, or
+    ``"none"``)."""
+
+    kind: Literal[CONTROLLERS.using("PIDController")]
+    kp: Gain | None = None
+    ki: Gain | None = None
+    kd: Gain | None = None
+    bandwidth: PositiveNumber | None = None
+    damping: PositiveNumber | None = None
+    K: Gain | None = None
+    anti_windup: Literal["conditional", "none"] | None = None
+
+    @model_validator(mode="after")
+    def _observer_gain(self) -> PIDController:
+        if self.K is not None and self.kind != "ndo-pid":
+            raise ValueError(f"K is the observer's gain: only ndo-pid has it, not {self.kind}")
+        return self
+
+    def gains(self) -> dict[str, Any]:
+        names = ("kp", "ki", "kd", "bandwidth", "damping", "K")
+        return {k: getattr(self, k) for k in names if getattr(self, k) is not None}
+
+    def options(self) -> dict[str, Any]:
+        return {} if self.anti_windup is None else {"anti_windup": self.anti_windup}
