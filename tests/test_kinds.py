@@ -139,3 +139,15 @@ def test_an_unknown_kind_in_a_scenario_names_the_known_kinds(section, path, fami
 
 def test_the_models_are_the_components_modules():
     assert schema.SlidingModeController is components.SlidingModeController
+
+
+def test_dof_dependent_operations_dispatch_on_the_plant():
+    from rovtrack.metrics import AXES_4DOF, AXES_6DOF
+
+    assert kinds.plant_laws(4) is dof4 and kinds.plant_laws(6) is dof6
+    with pytest.raises(kinds.UnknownKind, match=r"no plant of 5 DoF \(plants: dof4, dof6\)"):
+        kinds.plant_laws(5)
+    for laws, axes in ((dof4, AXES_4DOF), (dof6, AXES_6DOF)):
+        assert [axes[i] for i in laws.CONTROLLED] == ["x", "y", "z", "psi"]
+    force = disturbance.Constant([1.0, 2.0, 3.0, 4.0], "body")
+    assert force(0.0, [0.0] * 6, [0.0] * 6).tolist() == [1.0, 2.0, 3.0, 0.0, 0.0, 4.0]

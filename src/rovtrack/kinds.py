@@ -275,6 +275,18 @@ PLANTS = KindTable(
     ),
 )
 
+
+def plant_laws(dof: int):
+    """The law module of the plant of ``dof`` degrees of freedom (``rovtrack.vehicle.dof4`` or
+    ``dof6``; imported now): what a DoF-dependent operation outside the laws dispatches on
+    (its ``DOF``, ``attitude``, ``CONTROLLED`` axes, ...)."""
+    for kind in PLANTS.values():
+        laws = kind.resolve("factory")
+        if laws.DOF == dof:
+            return laws
+    raise UnknownKind(f"no plant of {dof!r} DoF (plants: {', '.join(PLANTS)})")
+
+
 #: Every family, by name.
 FAMILIES: dict[str, KindTable] = {
     t.family: t for t in (CONTROLLERS, ALLOCATORS, DISTURBANCES, CURRENTS, TRAJECTORIES, PLANTS)

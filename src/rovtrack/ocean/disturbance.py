@@ -19,7 +19,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from .._jit import law
-from ..kinds import DISTURBANCES
+from ..kinds import DISTURBANCES, plant_laws
 from ..kinematics import transpose_rotate
 from ..vehicle import dof4, dof6
 
@@ -131,14 +131,12 @@ def _axes(values, dof: int, name: str) -> np.ndarray:
     v = np.asarray(values, dtype=float)
     if v.shape == (dof,):
         return v
-    if v.shape == (4,) and dof == 6:
-        return np.array([v[0], v[1], v[2], 0.0, 0.0, v[3]])
-    wanted = "4" if dof == 4 else "4 or 6"
+    if v.shape == (4,):  # X, Y, Z, N on the plant's controlled axes
+        full = np.zeros(dof)
+        full[list(plant_laws(dof).CONTROLLED)] = v
+        return full
+    wanted = " or ".join(sorted({"4", str(dof)}))
     raise ValueError(f"{name}: expected {wanted} numbers for a {dof}-DoF vehicle, got {v.shape}")
-
-
-def _dof_of(eta) -> int:
-    return 6 if len(eta) == 6 else 4
 
 
 class _Shell:
@@ -157,9 +155,10 @@ class _Shell:
         eta = np.asarray(eta, dtype=float)
         if eta.shape not in ((4,), (6,)):
             raise ValueError(f"eta: expected 4 or 6 numbers, got shape {eta.shape}")
-        n = _dof_of(eta)
+        plant = plant_laws(eta.size)
+        n = plant.DOF
         att = np.empty(dof6.ATT_SIZE)
-        (dof4 if n == 4 else dof6).attitude(eta, att)
+        plant.attitude(eta, att)
         out = np.empty(n)
         memo = np.full((1, MEMO_SIZE), np.nan)
         frame = INERTIAL_FRAME if self.frame == "inertial" else BODY_FRAME
@@ -265,7 +264,7 @@ class SumOfDisturbances:
         self.parts = tuple(parts)
 
     def __call__(self, t: float, eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
-        total = np.zeros(_dof_of(eta))
+        total = np.zeros(len(eta))
         for part in self.parts:
             total = total + part(t, eta, nu)
         return total

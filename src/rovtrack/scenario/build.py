@@ -15,6 +15,7 @@ from ..actuators.allocation import ALLOCATORS, Allocator
 from ..actuators.configuration import ThrusterConfig
 from ..control.registry import build_controller
 from ..errors import ScenarioError
+from ..kinds import plant_laws
 from ..ocean.disturbance import SumOfDisturbances
 from ..sim.loop import ClosedLoop
 from ..vehicle.model import VehicleModel, build_model
@@ -335,11 +336,16 @@ class Scenario:
         if vehicle.dof == self.dof:
             return self.replace(vehicle=vehicle)
 
+        axes = zip(plant_laws(self.dof).CONTROLLED, plant_laws(vehicle.dof).CONTROLLED, strict=True)
+        moves = tuple(axes)
+
         def convert(values):
             if values is None:
                 return None
-            v = list(values)
-            return [v[0], v[1], v[2], 0.0, 0.0, v[3]] if len(v) == 4 else [*v[:3], v[5]]
+            v = [0.0] * vehicle.dof
+            for a, b in moves:
+                v[b] = values[a]
+            return v
 
         initial = self.spec.initial.model_copy(
             update={"eta": convert(self.spec.initial.eta), "nu": convert(self.spec.initial.nu)}

@@ -22,6 +22,8 @@ from ..kinds import PLANTS
 
 TAG = PLANTS.tag("dof4")
 DOF = 4
+#: Where the controlled components (x, y, z, psi; u, v, w, r; X, Y, Z, N) sit in the state.
+CONTROLLED = (0, 1, 2, 3)
 #: Offsets in the packed model: diag M, linear damping, quadratic damping, restoring g.
 MASS, LINEAR, QUADRATIC, RESTORING = 0, 4, 8, 12
 SIZE = 16

@@ -25,6 +25,8 @@ from ..kinematics import euler_rates, rotation_zyx
 
 TAG = PLANTS.tag("dof6")
 DOF = 6
+#: Where the controlled components (x, y, z, psi; u, v, w, r; X, Y, Z, N) sit in the state.
+CONTROLLED = (0, 1, 2, 5)
 M_RB, M_A, M_INV, LINEAR, QUADRATIC, WEIGHT, BUOYANCY, R_G, R_B = (
     0,
     36,
