@@ -15,7 +15,7 @@ from rovtrack import kinds
 from rovtrack.actuators import allocation
 from rovtrack.control import openloop, pid, registry, sliding
 from rovtrack.errors import ScenarioError
-from rovtrack.ocean import currents, disturbance
+from rovtrack.ocean import currents, disturbance, faults, sensors
 from rovtrack.report import style
 from rovtrack.scenario import components, schema
 from rovtrack.scenario import ocean as ocean_schema
@@ -86,6 +86,11 @@ def test_the_allocation_and_current_keys_accept_exactly_their_kinds():
     assert _literal(ocean_schema.CurrentSection) == set(kinds.CURRENTS.selectable())
     assert set(currents.CURRENTS) == {"constant", "gauss-markov"}
     assert kinds.CURRENTS["none"].model is None  # still water: no file names it
+    assert _literal(ocean_schema.FaultEntry) == set(kinds.FAULTS.selectable())
+    assert faults.FAULT_KINDS == {"dead": 1, "stuck": 2, "efficiency": 3}  # 0: an empty slot
+    filters = typing.get_args(ocean_schema.SensorsSection.model_fields["filter"].annotation)
+    assert set(filters) == set(kinds.SENSOR_FILTERS) == set(sensors.FILTERS)
+    assert sensors.FILTERS == {"none": 0, "dead-reckoning": 1}
 
 
 def test_the_registry_and_the_allocators_are_the_specs():
@@ -151,3 +156,15 @@ def test_dof_dependent_operations_dispatch_on_the_plant():
         assert [axes[i] for i in laws.CONTROLLED] == ["x", "y", "z", "psi"]
     force = disturbance.Constant([1.0, 2.0, 3.0, 4.0], "body")
     assert force(0.0, [0.0] * 6, [0.0] * 6).tolist() == [1.0, 2.0, 3.0, 0.0, 0.0, 4.0]
+
+
+@pytest.mark.parametrize("table", FAMILIES, ids=lambda t: t.family)
+def test_every_model_and_factory_named_by_a_spec_exists(table):
+    for kind in table.values():
+        for what in ("model", "factory"):
+            if getattr(kind, what) is not None:
+                assert kind.resolve(what) is not None
+        if kind.model is not None:  # the model's kind key (or filter) accepts this kind
+            fields = kind.resolve("model").model_fields
+            key = "filter" if table is kinds.SENSOR_FILTERS else "kind"
+            assert kind.name in typing.get_args(fields[key].annotation)

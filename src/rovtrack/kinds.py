@@ -251,6 +251,42 @@ CURRENTS = KindTable(
     ),
 )
 
+#: The thruster faults (``[[fault]] kind``); ``none`` (tag 0) is a zeroed block's, which no
+#: file names.
+FAULTS = KindTable(
+    "fault",
+    (
+        Kind("none", "no fault"),
+        Kind("dead", "dead", "rovtrack.scenario.ocean:FaultEntry", "rovtrack.ocean.faults:Fault"),
+        Kind("stuck", "stuck", "rovtrack.scenario.ocean:FaultEntry", "rovtrack.ocean.faults:Fault"),
+        Kind(
+            "efficiency",
+            "efficiency",
+            "rovtrack.scenario.ocean:FaultEntry",
+            "rovtrack.ocean.faults:Fault",
+        ),
+    ),
+)
+
+#: The navigation filters (``[sensors] filter``).
+SENSOR_FILTERS = KindTable(
+    "sensor filter",
+    (
+        Kind(
+            "none",
+            "held measurements",
+            "rovtrack.scenario.ocean:SensorsSection",
+            "rovtrack.ocean.sensors:SensorSuite",
+        ),
+        Kind(
+            "dead-reckoning",
+            "dead reckoning",
+            "rovtrack.scenario.ocean:SensorsSection",
+            "rovtrack.ocean.sensors:SensorSuite",
+        ),
+    ),
+)
+
 #: The trajectories (``[trajectory] kind``).
 TRAJECTORIES = KindTable(
     "trajectory",
@@ -289,5 +325,15 @@ def plant_laws(dof: int):
 
 #: Every family, by name.
 FAMILIES: dict[str, KindTable] = {
-    t.family: t for t in (CONTROLLERS, ALLOCATORS, DISTURBANCES, CURRENTS, TRAJECTORIES, PLANTS)
+    t.family: t
+    for t in (
+        CONTROLLERS,
+        ALLOCATORS,
+        DISTURBANCES,
+        CURRENTS,
+        FAULTS,
+        SENSOR_FILTERS,
+        TRAJECTORIES,
+        PLANTS,
+    )
 }

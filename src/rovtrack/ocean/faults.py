@@ -27,10 +27,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._jit import law
+from ..kinds import FAULTS
 
-DEAD, STUCK, EFFICIENCY = 1, 2, 3
-#: ``[[fault]] kind`` -> law tag.
-FAULT_KINDS: dict[str, int] = {"dead": DEAD, "stuck": STUCK, "efficiency": EFFICIENCY}
+DEAD = FAULTS.tag("dead")
+STUCK = FAULTS.tag("stuck")
+EFFICIENCY = FAULTS.tag("efficiency")
+#: ``[[fault]] kind`` -> law tag (:data:`rovtrack.kinds.FAULTS`).
+FAULT_KINDS: dict[str, int] = {k: FAULTS.tag(k) for k in FAULTS.selectable()}
 MAX_FAULTS = 8
 MAX_EPOCHS = MAX_FAULTS + 1
 F_COUNT = 0
@@ -64,7 +67,8 @@ class ThrusterFaults:
             raise ValueError(f"at most {MAX_FAULTS} faults per run, got {len(self.faults)}")
         for f in self.faults:
             if f.kind not in FAULT_KINDS:
-                raise ValueError(f"unknown fault kind {f.kind!r} (expected one of {FAULT_KINDS})")
+                known = ", ".join(FAULT_KINDS)
+                raise ValueError(f"unknown fault kind {f.kind!r} (expected one of: {known})")
 
     def start_step(self, fault: Fault, dt: float) -> int:
         """The first step at which ``fault`` acts: the first ``k`` with ``k dt >= time``."""

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._jit import law, standard_normal
+from ..kinds import SENSOR_FILTERS
 from ..vehicle import dof4, dof6
 
 S_ON, S_FILTER, S_SIGMA, S_BIAS, S_PERIOD, S_DELAY, S_GAIN = 0, 1, 2, 14, 26, 38, 50
@@ -51,8 +52,9 @@ BLOCK_SIZE = 62
 MAX_DELAY = 60.0
 #: Longest sampling period (s).
 MAX_PERIOD = 3600.0
-#: ``[sensors] filter`` -> flag.
-FILTERS: dict[str, int] = {"none": 0, "dead-reckoning": 1}
+#: ``[sensors] filter`` -> flag (its tag in :data:`rovtrack.kinds.SENSOR_FILTERS`; 0: none).
+FILTERS: dict[str, int] = {k: SENSOR_FILTERS.tag(k) for k in SENSOR_FILTERS}
+NO_FILTER = SENSOR_FILTERS.tag("none")
 
 #: Channel -> the components of ``[eta, nu]`` it measures, on 4 and on 6 DoF.
 CHANNELS: dict[str, tuple[tuple[int, ...], tuple[int, ...]]] = {
@@ -96,7 +98,7 @@ class SensorSuite:
 
     def __post_init__(self) -> None:
         if self.filter not in FILTERS:
-            raise ValueError(f"unknown sensor filter {self.filter!r} (expected one of {FILTERS})")
+            raise ValueError(SENSOR_FILTERS.unknown(self.filter))
         if not 0.0 < self.filter_gain <= 1.0:
             raise ValueError(f"filter_gain: expected a number in (0, 1], got {self.filter_gain}")
 
@@ -182,7 +184,7 @@ def measure(s, k, n, dt, eta, nu, ring, eta_m, nu_m, att, rate):
     scratch.
     """
     q = ring.shape[0]
-    filtered = s[S_FILTER] != 0.0
+    filtered = s[S_FILTER] != NO_FILTER
     if filtered and k > 0:
         dead_reckon(n, dt, eta_m, nu_m, att, rate)
     for slot in range(2 * n):  # component `slot` of [eta, nu]

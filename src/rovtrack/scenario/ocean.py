@@ -13,7 +13,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import AfterValidator, Field, model_validator
 
-from ..kinds import CURRENTS
+from ..kinds import CURRENTS, FAULTS, SENSOR_FILTERS
 from ..validation import Number, StrictModel, short_repr
 
 NonNegative = Annotated[Number, Field(ge=0.0)]
@@ -129,7 +129,7 @@ class SensorsSection(StrictModel):
     reckoned from the measured velocities and corrected by each fix with ``filter_gain``).
     """
 
-    filter: Literal["none", "dead-reckoning"] = "none"
+    filter: Literal[SENSOR_FILTERS.using("SensorsSection")] = "none"
     filter_gain: Annotated[Number, Field(gt=0.0, le=1.0)] = 0.2
 
     position: SensorChannel | None = None
@@ -155,7 +155,7 @@ class FaultEntry(StrictModel):
     (delivers ``value`` x what it would, 0 <= value <= 1)."""
 
     thruster: int | str
-    kind: Literal["dead", "stuck", "efficiency"]
+    kind: Literal[FAULTS.using("FaultEntry")]
     time: NonNegative = 0.0
     value: Number | None = None
 
