@@ -31,7 +31,7 @@ from numba import njit
 #: Modules (relative to the package) that define laws; their sources key the disk cache.
 LAW_MODULES: tuple[str, ...] = (
     "_jit.py",
-    "kinds.py",
+    "kinds.py",  # the law tags (no laws, but the laws compile its values in)
     "kinematics.py",
     "vehicle/dof4.py",
     "vehicle/dof6.py",
