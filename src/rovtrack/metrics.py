@@ -9,11 +9,16 @@ logged samples ``k = 0 … n-1`` in step order (the effort's sum therefore may d
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from ._jit import law
+from .axes import AXES, axes_of
+
+#: The 4-DoF (and controlled) axes, :data:`rovtrack.axes.AXES` (the one axis table).
+AXES_4DOF = AXES
 
 #: Layout of a run's metric accumulators: Σe, Σe², max|e| (6 each), Σ(tau_hat - tau_L)² (4),
 #: Σ|u|, then per thruster the total variation, the saturated count and the previous thrust.
@@ -23,16 +28,6 @@ A_SUM_E, A_SUM_E2, A_MAX_E, A_OBS_E2, A_EFFORT, A_THRUSTERS = 0, 6, 12, 18, 22, 
 def accumulator_size(m: int) -> int:
     """Floats of the metric accumulators of a run with ``m`` thrusters."""
     return A_THRUSTERS + 3 * m
-
-
-#: Generalized axes of 4- and 6-DoF runs (error, rmse, mean keys).
-AXES_4DOF: tuple[str, ...] = ("x", "y", "z", "psi")
-AXES_6DOF: tuple[str, ...] = ("x", "y", "z", "phi", "theta", "psi")
-
-
-def axes_of(dof: int) -> tuple[str, ...]:
-    """The axis names of a ``dof``-DoF vehicle."""
-    return AXES_6DOF if dof == 6 else AXES_4DOF
 
 
 @law(inline="llvm")
@@ -133,17 +128,56 @@ def tracking_rmse(error: np.ndarray) -> np.ndarray:
     return np.sqrt(np.mean(np.asarray(error) ** 2, axis=0))
 
 
+def _series_accumulators(steps: int, m: int, error=None, u=None, saturated=None) -> np.ndarray:
+    """:func:`accumulate` over stored series of ``steps`` rows: ``error`` (steps, <= 6), the
+    thrusts ``u`` and their ``saturated`` flags (steps, m); those not given are zeros (and no
+    observer)."""
+    error = np.zeros((steps, 0)) if error is None else np.ascontiguousarray(error, dtype=float)
+    if error.ndim != 2 or error.shape[1] > A_OBS_E2 - A_MAX_E:
+        raise ValueError(f"error: expected (steps, <= 6) values, got shape {error.shape}")
+    u = np.zeros((steps, m)) if u is None else np.ascontiguousarray(u, dtype=float)
+    sat = np.zeros((steps, m), np.bool_) if saturated is None else saturated
+    acc = np.zeros(accumulator_size(m))
+    none = np.zeros((steps, 4))
+    accumulate_series(error, False, none, none, u, np.ascontiguousarray(sat, np.bool_), acc)
+    return acc
+
+
+def rms(series: np.ndarray) -> np.ndarray:
+    """``sqrt((1/n) Σ_k x_k²)`` per column of ``series`` (steps, <= 6): the RMSE of §6 with
+    ``series`` as the error, by the accumulator law (e.g. the RMS of tau_L, or of the observer's
+    error ``tau_hat_L - tau_L``, which is ``observer_rmse``). Units of ``series``."""
+    x = np.asarray(series, dtype=float)
+    acc = _series_accumulators(x.shape[0], 0, error=x)
+    return np.sqrt(acc[A_SUM_E2 : A_SUM_E2 + x.shape[1]] / x.shape[0])
+
+
 def total_variation(u: np.ndarray) -> np.ndarray:
     """Chattering ``TV_j = Σ_k |u_j[k+1] - u_j[k]|`` (N) of thrusts ``u`` (steps, m), by the
     accumulator law (for figures of a time window)."""
-    u = np.ascontiguousarray(u, dtype=float)
-    steps, m = u.shape
-    acc = np.zeros(accumulator_size(m))
-    none = np.zeros((steps, 4))
-    accumulate_series(
-        np.zeros((steps, 0)), False, none, none, u, np.zeros((steps, m), np.bool_), acc
-    )
-    return acc[A_THRUSTERS : A_THRUSTERS + m].copy()
+    steps, m = np.shape(u)
+    return _series_accumulators(steps, m, u=u)[A_THRUSTERS : A_THRUSTERS + m].copy()
+
+
+def saturated_fraction(saturated: np.ndarray) -> np.ndarray:
+    """The fraction of the samples at a limit per thruster (``saturation`` of §6) of the flags
+    ``saturated`` (steps, m), by the accumulator law."""
+    steps, m = np.shape(saturated)
+    acc = _series_accumulators(steps, m, saturated=saturated)
+    return acc[A_THRUSTERS + m : A_THRUSTERS + 2 * m] / steps
+
+
+def mean_rmse(rmse: Mapping[str, Any]) -> Any:
+    """The score "mean RMSE over axes": ``(RMSE_x + RMSE_y + RMSE_z + RMSE_psi) / 4`` (m and rad
+    added as numbers, the tuning's, the realism study's and the Monte Carlo summaries' score).
+
+    ``rmse`` maps each of :data:`AXES` to a number (a run's ``metrics["rmse"]``) or to an array
+    or pandas Series (one entry per run); summed in axis order, as ``numpy.mean`` of 4 numbers.
+    """
+    total = rmse[AXES[0]]
+    for axis in AXES[1:]:
+        total = total + rmse[axis]
+    return total / len(AXES)
 
 
 def non_finite_metric(metrics: dict[str, Any]) -> str | None:

@@ -11,8 +11,6 @@ Definitions used in the summary:
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -25,32 +23,13 @@ from ..store.storage import _atomic, write_text
 PERCENTILES = (5, 50, 95)
 #: The controller whose robustness the summary asks about, and its rivals.
 CHALLENGER = "ndo-stdsmc"
-#: Fallback colours (Okabe-Ito) when :mod:`rovtrack.report.style` is not available.
-_PALETTE = {"dsmc": "#D55E00", "stdsmc": "#0072B2", "ndo-stdsmc": "#009E73"}
-_OTHER = ("#CC79A7", "#E69F00", "#56B4E9", "#7F7F7F", "#F0E442", "#8C564B")
 
 
 def controller_colors(controllers: list[str]) -> dict[str, str]:
-    """A colour per controller: :func:`rovtrack.report.style.controller_color` when present."""
-    try:
-        from ..report.style import controller_color
-    except ImportError:  # pragma: no cover - the report package is optional here
-
-        def controller_color(kind: str) -> str:
-            return _PALETTE.get(kind) or _OTHER[sum(map(ord, kind)) % len(_OTHER)]
+    """A colour per controller, :func:`rovtrack.report.style.controller_color`'s."""
+    from ..report.style import controller_color
 
     return {c: controller_color(c) for c in controllers}
-
-
-@contextmanager
-def _style() -> Iterator[None]:
-    try:
-        from ..report.style import context
-    except ImportError:  # pragma: no cover
-        yield
-        return
-    with context():
-        yield
 
 
 def _controllers(frame: pd.DataFrame) -> list[str]:
@@ -209,7 +188,9 @@ def _save(fig, path: Path) -> None:
 
 def write_figures(frame: pd.DataFrame, out_dir: Path) -> list[Path]:
     """``rmse_boxplot.png`` (one panel per axis) and ``saturation_chattering.png`` (violins)."""
-    with _style():
+    from ..report.style import context
+
+    with context():
         return _draw_figures(frame, Path(out_dir))
 
 

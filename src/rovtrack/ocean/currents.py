@@ -105,16 +105,19 @@ def initial(c, out):
 @law(inline="llvm")
 def advance(c, dt, now, following):
     """One step: ``now`` takes the value of ``following`` (``v_k``), ``following`` becomes
-    ``v_{k+1}`` (see the module)."""
+    ``v_{k+1}`` (see the module). An unknown tag is an error, as in :func:`initial`."""
+    tag = c[C_KIND]
     for i in range(3):
         now[i] = following[i]
-    if c[C_KIND] == GAUSS_MARKOV_TAG:
+    if tag == GAUSS_MARKOV_TAG:
         a = math.exp(-dt / c[C_TIME])
         b = math.sqrt(1.0 - a * a)
         for i in range(3):
             mean = c[C_MEAN + i]
             w = standard_normal()
             following[i] = mean + (now[i] - mean) * a + c[C_SIGMA + i] * b * w
+    elif tag != CONSTANT_TAG and tag != NONE_TAG:
+        raise ValueError("unknown current tag")
 
 
 @law(inline="llvm")

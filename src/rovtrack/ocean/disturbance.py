@@ -27,6 +27,8 @@ from ..vehicle import dof4, dof6
 CABLE_TERMS: tuple[str, ...] = ("1", "X", "Y", "Z", "X^2", "Y^2", "Z^2")
 CABLE_TAG, SINUSOID_TAG, CONSTANT_TAG = 0, 1, 2
 BODY_FRAME, INERTIAL_FRAME = 0, 1
+#: ``frame`` of a disturbance -> its packed flag; any other value is an error.
+FRAMES: dict[str, int] = {"body": BODY_FRAME, "inertial": INERTIAL_FRAME}
 #: Floats per packed disturbance (the cable's 3 x 7 coefficients and moment arm is the largest).
 BLOCK_SIZE = 22
 #: Floats of a sinusoid's memo: the time and the force (up to 6 axes).
@@ -138,6 +140,13 @@ def _dof_of(eta) -> int:
     return 6 if len(eta) == 6 else 4
 
 
+def _frame(frame: str) -> str:
+    """``frame`` if it is one of :data:`FRAMES`, else ValueError (never a silent body frame)."""
+    if frame not in FRAMES:
+        raise ValueError(f"frame: expected one of {tuple(FRAMES)}, got {frame!r}")
+    return frame
+
+
 class _Shell:
     """Evaluate a packed disturbance law from Python (one kind; see subclasses)."""
 
@@ -148,9 +157,11 @@ class _Shell:
         """This disturbance's :data:`BLOCK_SIZE`-float block for a ``dof``-DoF vehicle."""
         raise NotImplementedError
 
-    def __call__(self, t: float, eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
-        from ..sim.dispatch import disturbance as evaluate  # the engines' own dispatch
+    def evaluate(self, p, n, t, eta, memo, out) -> None:
+        """This kind's law on its packed row ``p[0]``, before any rotation."""
+        raise NotImplementedError
 
+    def __call__(self, t: float, eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
         eta = np.asarray(eta, dtype=float)
         if eta.shape not in ((4,), (6,)):
             raise ValueError(f"eta: expected 4 or 6 numbers, got shape {eta.shape}")
@@ -159,8 +170,9 @@ class _Shell:
         (dof4 if n == 4 else dof6).attitude(eta, att)
         out = np.empty(n)
         memo = np.full((1, MEMO_SIZE), np.nan)
-        frame = INERTIAL_FRAME if self.frame == "inertial" else BODY_FRAME
-        evaluate(self.TAG, frame, self.pack(n)[None, :], 0, n, t, eta, att, memo, out)
+        self.evaluate(self.pack(n)[None, :], n, float(t), eta, memo, out)
+        if FRAMES[self.frame] == INERTIAL_FRAME:
+            inertial_to_body(n, att, out)
         return out
 
 
@@ -192,13 +204,14 @@ class CableTMS(_Shell):
         self.coefficients = np.array([fx, fy, fz], dtype=float)
         if self.coefficients.shape != (3, len(CABLE_TERMS)):
             raise ValueError(f"each cable force needs {len(CABLE_TERMS)} coefficients")
-        if frame not in ("inertial", "body"):
-            raise ValueError("frame must be 'inertial' or 'body'")
         self.moment_arm = float(moment_arm)
-        self.frame = frame
+        self.frame = _frame(frame)
 
     def pack(self, dof: int) -> np.ndarray:
         return np.concatenate([self.coefficients.ravel(), [self.moment_arm]])
+
+    def evaluate(self, p, n, t, eta, memo, out) -> None:
+        cable(p, 0, n, eta, out)
 
 
 class Sinusoid(_Shell):
@@ -221,7 +234,7 @@ class Sinusoid(_Shell):
         self.phase = np.zeros_like(self.amplitude) if phase is None else np.asarray(phase, float)
         if not self.amplitude.shape == self.omega.shape == self.phase.shape:
             raise ValueError("amplitude, omega and phase need the same number of entries")
-        self.frame = frame
+        self.frame = _frame(frame)
 
     def pack(self, dof: int) -> np.ndarray:
         parts = [
@@ -236,6 +249,9 @@ class Sinusoid(_Shell):
         block[: 3 * dof] = np.concatenate(parts)
         return block
 
+    def evaluate(self, p, n, t, eta, memo, out) -> None:
+        sinusoid(p, 0, n, t, memo, out)
+
 
 class Constant(_Shell):
     """A constant generalized force ``value`` (4 or 6 entries), body frame unless inertial."""
@@ -245,12 +261,15 @@ class Constant(_Shell):
 
     def __init__(self, value, frame: str = "body") -> None:
         self.value = np.asarray(value, dtype=float)
-        self.frame = frame
+        self.frame = _frame(frame)
 
     def pack(self, dof: int) -> np.ndarray:
         block = np.zeros(BLOCK_SIZE)
         block[:dof] = _axes(self.value, dof, "value")
         return block
+
+    def evaluate(self, p, n, t, eta, memo, out) -> None:
+        constant(p, 0, n, out)
 
 
 class SumOfDisturbances:

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -18,7 +17,7 @@ from typing import Any
 from ..paper import DIFFERENCES, PAPER_MEAN, PAPER_RMSE, PAPER_SCENARIOS
 from ..sim.result import AXES
 from ..store.provenance import provenance
-from ..store.storage import RunDirectoryError, write_text
+from ..store.storage import RunDirectoryError, read_json_if_present, write_text
 from . import html as H
 from .claims import Claim, check_claims
 from .plans import PAPER_TABLES, run_figure_jobs, scenario_figure_jobs, slug
@@ -194,10 +193,13 @@ REALISTIC_DIR = "realistic"
 
 
 def _six_dof_section(metrics_path: Path) -> str:
-    """The comparison on the 6-DoF plant, when ``reproduce`` ran it (``DIR/6dof``)."""
-    try:
-        table = json.loads(metrics_path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+    """The comparison on the 6-DoF plant, when ``reproduce`` ran it (``DIR/6dof``).
+
+    Optional by design (``reproduce`` runs it on request): no file, no section; a damaged file
+    is a :class:`RunDirectoryError` naming it, never a silently missing section.
+    """
+    table = read_json_if_present(metrics_path.parent, metrics_path.name)
+    if table is None:
         return ""
     axes = ("x", "y", "z", "psi", "phi", "theta")
     rows = []

@@ -8,7 +8,6 @@ beside realism) and says, in words, whether the paper's ordering survives.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from functools import partial
 from pathlib import Path
@@ -16,6 +15,7 @@ from typing import Any
 
 from matplotlib.figure import Figure
 
+from ..store.storage import read_json_if_present
 from . import html as H
 from . import style
 from .render import FigureFile, FigureJob, render
@@ -25,10 +25,9 @@ AXES = ("x", "y", "z", "psi")
 
 
 def _read(path: Path) -> dict[str, Any] | None:
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
+    """The JSON object at ``path``; None when it does not exist (the section is optional: only
+    ``reproduce --realistic`` writes it); a damaged file is a RunDirectoryError naming it."""
+    return read_json_if_present(path.parent, path.name)
 
 
 def verdict_lines(study: dict[str, Any]) -> list[str]:
@@ -124,17 +123,14 @@ def realistic_figure_jobs(directory: Path) -> list[FigureJob]:
     truth (``realism-navigation``, when ``directory/runs/B/ndo-stdsmc`` has sensors), and the
     Monte Carlo study's scores (``realism``, when ``directory/realism.json`` exists).
     """
-    from ..store.storage import RunDirectoryError
     from .runset import load_run
 
     directory = Path(directory)
     jobs = []
-    if _read(directory / "metrics.json") is not None:
-        try:
-            run = load_run(directory / "runs" / "B" / "ndo-stdsmc").result
-        except RunDirectoryError:
-            run = None
-        if run is not None and run.eta_meas is not None:
+    single = _read(directory / "metrics.json")
+    if single is not None and "ndo-stdsmc" in single.get("B", {}):
+        run = load_run(directory / "runs" / "B" / "ndo-stdsmc").result  # damaged: an error
+        if run.eta_meas is not None:
             jobs.append(
                 FigureJob(
                     "realism-navigation",

@@ -139,6 +139,14 @@ def _read_json(run_dir: Path, name: str) -> dict[str, Any]:
     return data
 
 
+def read_json_if_present(directory: Path, name: str) -> dict[str, Any] | None:
+    """``directory/name`` as a JSON object, None when the file does not exist (an optional
+    part of a run directory); :class:`RunDirectoryError` naming the file if it is damaged."""
+    if not (Path(directory) / name).exists():
+        return None
+    return _read_json(directory, name)
+
+
 def read_run(run_dir: Path) -> tuple[SimResult, dict[str, Any]]:
     """Load a run directory written by ``rovtrack run``: the result and its ``run.json``.
 

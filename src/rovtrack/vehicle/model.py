@@ -15,6 +15,16 @@ import numpy as np
 from . import dof4, dof6
 from .params import Vehicle6Params, VehicleParams
 
+#: The heave restoring signs of a 4-DoF plant (``[vehicle] restoring``; docs/spec.md §2).
+RESTORING: tuple[str, ...] = ("paper", "fossen")
+
+
+def _restoring(value: str) -> str:
+    """``value`` if it is one of :data:`RESTORING`, else ValueError (never a silent default)."""
+    if value not in RESTORING:
+        raise ValueError(f"restoring: expected one of {RESTORING}, got {value!r}")
+    return value
+
 
 def _frozen(a) -> np.ndarray:
     a = np.array(a, dtype=float)
@@ -54,8 +64,11 @@ class VehicleModel:
 
     @classmethod
     def from_params(cls, p: VehicleParams, restoring: str = "paper") -> VehicleModel:
-        """The model of ``p``; ``restoring="fossen"`` flips the heave restoring sign."""
-        heave = p.W_minus_B if restoring == "paper" else -p.W_minus_B
+        """The model of ``p``; ``restoring="fossen"`` flips the heave restoring sign.
+
+        Raises ValueError for any ``restoring`` but those of :data:`RESTORING`.
+        """
+        heave = p.W_minus_B if _restoring(restoring) == "paper" else -p.W_minus_B
         return cls(
             mass=_frozen([p.m - p.Xud, p.m - p.Yvd, p.m - p.Zwd, p.Iz - p.Nrd]),
             linear_damping=_frozen([p.Xu, p.Yv, p.Zw, p.Nr]),
@@ -115,7 +128,8 @@ class VehicleModel6:
 
     @classmethod
     def from_params(cls, p: Vehicle6Params, restoring: str = "paper") -> VehicleModel6:
-        """The model of ``p`` (``restoring`` is accepted for symmetry: 6 DoF is Fossen's)."""
+        """The model of ``p`` (``restoring`` is checked and otherwise unused: 6 DoF is Fossen's)."""
+        _restoring(restoring)
         r_g = p.array("r_g")
         S = skew(r_g)
         rigid = np.zeros((6, 6))
