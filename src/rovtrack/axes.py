@@ -21,6 +21,10 @@ VELOCITY_AXES: tuple[str, ...] = ("u", "v", "w", "r")
 VELOCITY_AXES_6DOF: tuple[str, ...] = ("u", "v", "w", "p", "q", "r")
 
 
+#: How an axis is written in text and tables (the angles as Greek letters).
+SYMBOLS: dict[str, str] = {"x": "x", "y": "y", "z": "z", "phi": "φ", "theta": "θ", "psi": "ψ"}
+
+
 def axes_of(dof: int) -> tuple[str, ...]:
     """The axis names of a ``dof``-DoF vehicle (4 or 6; anything else is a ValueError)."""
     if dof == 4:

@@ -16,7 +16,6 @@ finishes; its cost is ``runs × controllers`` simulations of ``steps`` each (see
 from __future__ import annotations
 
 import os
-import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -154,23 +153,6 @@ def check_run_budget(scenario, available: int | None = None) -> RunBudget:
             f"{float(f'{fit:.2g}'):.0f} steps fit)",
         )
     return budget
-
-
-def check_disk(directory: Path, needed: int, what: str) -> None:
-    """:class:`OutputError` when the file system of ``directory`` has less than ``needed`` free."""
-    from .store.rundir import OutputError
-
-    probe = Path(directory)
-    try:
-        while not probe.exists() and probe != probe.parent:
-            probe = probe.parent
-        free = shutil.disk_usage(probe).free
-    except (OSError, ValueError):  # the path itself is unusable: reported where it is created
-        return
-    if needed > free:
-        raise OutputError(
-            directory, f"{what} needs about {size(needed)} of disk, only {size(free)} free"
-        )
 
 
 #: A campaign estimated to take longer than this (on every core, compiled engine) is refused, s.

@@ -14,6 +14,7 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from .axes import AXES
 from .console import (
     EXIT_BAD_INPUT,
     check_choice,
@@ -153,7 +154,7 @@ def _comparison_table(label: str, ours: dict) -> Table:
     for kind in ours:
         table.add_column(f"{kind}\npaper", justify="right")
         table.add_column(f"{kind}\nrovtrack", justify="right")
-    for axis in ("x", "y", "z", "psi"):
+    for axis in AXES:
         row = [axis]
         for kind, metrics in ours.items():
             row += [f"{PAPER_RMSE[label][kind][axis]:.5f}", f"{metrics['rmse'][axis]:.5f}"]

@@ -30,7 +30,9 @@ from typing import Any
 
 import numpy as np
 
+from .axes import AXES
 from .control.registry import PAPER_CONTROLLERS
+from .metrics import mean_rmse
 from .montecarlo.sampling import build_run, sample_run
 from .paper import PAPER_SCENARIOS
 from .scenario import load_scenario
@@ -40,7 +42,6 @@ from .vehicle.loader import load_vehicle
 
 #: Paper scenario label -> its realistic twin (built-in scenarios).
 REALISTIC_SCENARIOS: dict[str, str] = {"A": "scenario-a-real", "B": "scenario-b-real"}
-AXES = ("x", "y", "z", "psi")
 #: Default number of plants and campaign seed of the study.
 DEFAULT_RUNS = 32
 DEFAULT_SEED = 2026
@@ -77,7 +78,7 @@ def one_effect(scenario, effect: str):
 def _score(metrics: dict[str, Any]) -> float:
     if metrics.get("diverged"):
         return float("inf")
-    return float(np.mean([metrics["rmse"][a] for a in AXES]))
+    return float(mean_rmse(metrics["rmse"]))
 
 
 def summarize(name: str, by_kind: dict[str, list[dict[str, Any]]]) -> dict[str, Any]:

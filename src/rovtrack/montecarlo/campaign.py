@@ -99,7 +99,8 @@ def check_campaign_budget(plan: CampaignPlan, out_dir: Path) -> None:
     """Refuse (:class:`CampaignError`) a campaign whose table cannot fit in memory or on disk,
     or that would take longer than :data:`rovtrack.budget.MAX_CAMPAIGN_SECONDS`; before any file
     is written or any per-chunk structure allocated."""
-    from ..budget import campaign_budget, check_disk, size
+    from ..budget import campaign_budget, size
+    from ..store.rundir import check_disk
 
     b = campaign_budget(plan)
     if b.problem is not None:

@@ -201,6 +201,7 @@ def mc(
     DIR/chunks/. See docs/montecarlo.md.
     """
     from ..control.registry import CONTROLLERS
+    from ..report.montecarlo import write_figures
     from ..scenario import load_scenario
     from ..scenario.schema import MAX_SEED
     from .plan import CampaignPlan, Case
@@ -244,6 +245,7 @@ def mc(
     summary = write_summary(
         outcome.results, out_dir, {"scenario": sc.name, "seed": seed, "distribution": dist}
     )
+    write_figures(outcome.results, out_dir)
     _print_medians(outcome.results)
     _report(outcome, summary)
 
@@ -251,7 +253,7 @@ def mc(
 def _print_medians(frame) -> None:
     from rich.table import Table
 
-    from ..sim.result import AXES
+    from ..axes import AXES
     from .summary import CHALLENGER, beats, rmse_percentiles
 
     pct = rmse_percentiles(frame)

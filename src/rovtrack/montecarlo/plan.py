@@ -19,9 +19,9 @@ from typing import Any, Literal
 
 import pandas as pd
 
+from ..axes import AXES
 from ..scenario import Scenario
 from ..sim.batch import run_batch
-from ..sim.result import AXES
 from .sampling import RunParameters, build_run, nominal_run, sample_run
 from .table import flatten_metrics, metric_columns, rows_to_frame
 

@@ -14,10 +14,10 @@ from typing import Any
 
 import numpy as np
 
+from ..axes import AXES, AXES_6DOF
 from ..scenario import Scenario
 from ..scenario.schema import ConstantDisturbance, InitialSection, SinusoidDisturbance
 from ..sim.loop import ClosedLoop
-from ..sim.result import AXES, AXES_6DOF
 from ..vehicle.params import HYDRODYNAMIC_COEFFICIENTS
 
 #: Stream number of each randomized aspect inside a run's ``SeedSequence``.

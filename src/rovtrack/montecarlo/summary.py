@@ -1,4 +1,4 @@
-"""``summary.md`` and figures of a Monte Carlo table.
+"""``summary.md`` of a Monte Carlo table (its figures: :mod:`rovtrack.report.montecarlo`).
 
 Definitions used in the summary:
 
@@ -17,35 +17,31 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..sim.result import AXES
-from ..store.storage import _atomic, write_text
+from ..axes import AXES
+from ..metrics import mean_rmse as score
+from ..store.storage import write_text
 
 PERCENTILES = (5, 50, 95)
 #: The controller whose robustness the summary asks about, and its rivals.
 CHALLENGER = "ndo-stdsmc"
 
 
-def controller_colors(controllers: list[str]) -> dict[str, str]:
-    """A colour per controller, :func:`rovtrack.report.style.controller_color`'s."""
-    from ..report.style import controller_color
-
-    return {c: controller_color(c) for c in controllers}
-
-
-def _controllers(frame: pd.DataFrame) -> list[str]:
+def controllers_in(frame: pd.DataFrame) -> list[str]:
+    """The controllers of a table, in their order of appearance."""
     return list(dict.fromkeys(frame["controller"]))
 
 
 def mean_rmse(frame: pd.DataFrame) -> pd.Series:
-    """Arithmetic mean of the four per-axis RMSEs of each row."""
-    return frame[[f"rmse_{a}" for a in AXES]].mean(axis=1)
+    """The score :func:`rovtrack.metrics.mean_rmse` (mean of the four per-axis RMSEs) of each
+    row (NaN where an axis is NaN; the summaries use it on runs that did not diverge)."""
+    return score({a: frame[f"rmse_{a}"] for a in AXES})
 
 
 def rmse_percentiles(frame: pd.DataFrame) -> pd.DataFrame:
     """Rows (controller, axis), columns p5/p50/p95, over non-diverged runs."""
     ok = frame[~frame["diverged"]]
     records = []
-    for ctrl in _controllers(frame):
+    for ctrl in controllers_in(frame):
         sub = ok[ok["controller"] == ctrl]
         for axis in (*AXES, "mean"):
             values = mean_rmse(sub) if axis == "mean" else sub[f"rmse_{axis}"]
@@ -94,7 +90,7 @@ def beats(frame: pd.DataFrame, challenger: str, rival: str) -> dict[str, float] 
 def _distribution(frame: pd.DataFrame, values: pd.Series) -> dict[str, dict[str, float]]:
     out = {}
     ok = ~frame["diverged"]
-    for ctrl in _controllers(frame):
+    for ctrl in controllers_in(frame):
         v = values[ok & (frame["controller"] == ctrl)]
         pct = np.percentile(v, PERCENTILES) if len(v) else [np.nan] * 3
         out[ctrl] = dict(zip(_pct_names(), (float(p) for p in pct), strict=True))
@@ -113,7 +109,7 @@ def _fmt(x: float) -> str:
 
 def summary_markdown(frame: pd.DataFrame, info: dict[str, Any]) -> str:
     """The text of ``summary.md`` for a Monte Carlo table."""
-    ctrls = _controllers(frame)
+    ctrls = controllers_in(frame)
     plants = frame["index"].nunique()
     lines = [
         f"# Monte Carlo summary — {info.get('scenario', '?')}",
@@ -182,67 +178,11 @@ def summary_markdown(frame: pd.DataFrame, info: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def _save(fig, path: Path) -> None:
-    _atomic(path, lambda p: fig.savefig(p, format="png", dpi=110))
-
-
-def write_figures(frame: pd.DataFrame, out_dir: Path) -> list[Path]:
-    """``rmse_boxplot.png`` (one panel per axis) and ``saturation_chattering.png`` (violins)."""
-    from ..report.style import context
-
-    with context():
-        return _draw_figures(frame, Path(out_dir))
-
-
-def _draw_figures(frame: pd.DataFrame, out_dir: Path) -> list[Path]:
-    from matplotlib.figure import Figure
-
-    ctrls = _controllers(frame)
-    colors = controller_colors(ctrls)
-    ok = frame[~frame["diverged"]]
-    paths = []
-
-    fig = Figure(figsize=(13, 3.8), layout="constrained")
-    axes = fig.subplots(1, 4)
-    for ax, axis in zip(axes, AXES, strict=True):
-        data = [ok.loc[ok["controller"] == c, f"rmse_{axis}"].to_numpy() for c in ctrls]
-        box = ax.boxplot(
-            data, patch_artist=True, whis=(5, 95), showfliers=False, medianprops={"color": "black"}
-        )
-        ax.set_xticks(range(1, len(ctrls) + 1), ctrls, rotation=20)
-        for patch, c in zip(box["boxes"], ctrls, strict=True):
-            patch.set_facecolor(colors[c])
-        ax.set_title(f"RMSE {axis} ({'rad' if axis == 'psi' else 'm'})")
-    fig.suptitle("Tracking RMSE over the sampled plants (whiskers: 5th-95th percentile)")
-    paths.append(out_dir / "rmse_boxplot.png")
-    _save(fig, paths[-1])
-
-    fig = Figure(figsize=(10, 3.8), layout="constrained")
-    axes = fig.subplots(1, 2)
-    for ax, (series, title) in zip(
-        axes,
-        ((saturation_mean(ok), "saturated fraction (mean over thrusters)"),
-         (ok["tv_mean"], "chattering tv_mean (N)")),
-        strict=True,
-    ):  # fmt: skip
-        data = [series[ok["controller"] == c].to_numpy() for c in ctrls]
-        present = [i for i, d in enumerate(data) if len(d)]
-        if present:
-            parts = ax.violinplot([data[i] for i in present], positions=[i + 1 for i in present])
-            for body, i in zip(parts["bodies"], present, strict=True):
-                body.set_facecolor(colors[ctrls[i]])
-                body.set_alpha(0.7)
-        ax.set_xticks(range(1, len(ctrls) + 1), ctrls, rotation=20)
-        ax.set_title(title)
-    paths.append(out_dir / "saturation_chattering.png")
-    _save(fig, paths[-1])
-    return paths
-
-
 def write_summary(frame: pd.DataFrame, out_dir: Path, info: dict[str, Any]) -> Path:
-    """Write ``DIR/summary.md`` and its figures; return the path of ``summary.md``."""
+    """Write ``DIR/summary.md``; return its path. Its figures (``rmse_boxplot.png``,
+    ``saturation_chattering.png``) are drawn by :func:`rovtrack.report.montecarlo.write_figures`
+    (the report draws, in rovtrack's one look; ``rovtrack mc`` writes both)."""
     out_dir = Path(out_dir)
-    write_figures(frame, out_dir)
     path = out_dir / "summary.md"
     write_text(path, summary_markdown(frame, info))
     return path

@@ -27,11 +27,11 @@ from typing import Annotated, Any
 import pandas as pd
 from pydantic import Field
 
+from ..axes import AXES
 from ..errors import ScenarioError
 from ..scenario import Scenario, load_scenario
 from ..scenario.build import resolve_scenario_path
 from ..scenario.schema import MAX_SEED, _gain
-from ..sim.result import AXES
 from ..store.storage import write_text
 from ..validation import StrictModel, read_toml, validate
 from .plan import DEFAULT_CHUNK_SIZE, CampaignPlan, Case

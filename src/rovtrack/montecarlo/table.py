@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..axes import AXES
 from ..errors import RovtrackError
-from ..sim.result import AXES
 from ..store.storage import _atomic, write_json
 
 MANIFEST = "campaign.json"

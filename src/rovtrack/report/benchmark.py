@@ -13,9 +13,11 @@ import json
 from pathlib import Path
 from typing import Any
 
+from ..axes import AXES
 from ..store.storage import RunDirectoryError, write_text
 from . import html as H
 from .render import FigureFile
+from .style import assign_colors
 from .tables import fmt_number
 
 AXIS_LABELS = {"x": "x [m]", "y": "y [m]", "z": "z [m]", "psi": "ψ [rad]"}
@@ -56,8 +58,6 @@ def _ci(stat) -> str:
 
 
 def _comparison_html(table: dict[str, Any]) -> str:
-    from ..tuning.ablation import AXES
-
     rows = []
     for kind, entry in table["controllers"].items():
         for label in ("start", "tuned"):
@@ -79,8 +79,6 @@ def _comparison_html(table: dict[str, Any]) -> str:
 
 
 def _ablation_html(ab: dict[str, Any]) -> str:
-    from ..tuning.ablation import AXES
-
     header = ["controller", "objective: start", "objective: tuned"]
     header += [f"{AXIS_LABELS[a]}: {g}" for a in AXES for g in ("start", "tuned")]
     rows = []
@@ -185,7 +183,7 @@ def write_benchmark_report(out_dir: Path) -> Path:
     RunDirectoryError
         ``out_dir`` holds no readable benchmark, or no ``heldout.csv``.
     """
-    from ..tuning.ablation import ablation, ablation_figure
+    from ..tuning.ablation import ablation
 
     out_dir = Path(out_dir)
     table, frame = _load(out_dir)
@@ -209,3 +207,48 @@ def write_benchmark_report(out_dir: Path) -> Path:
     target = out_dir / "report.html"
     write_text(target, benchmark_html(table, ab, figures, out_dir))
     return target
+
+
+def ablation_figure(ab: dict[str, Any], path: Path) -> None:
+    """Median RMSE per axis (one panel each), per controller: the starting gains as an open
+    circle, the tuned gains as a filled one, joined by a line (log scale); written to ``path``
+    (PNG)."""
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+
+    from ..tuning.ablation import _name
+
+    kinds = list(ab["table"])
+    colors = assign_colors(kinds)
+    fig = Figure(figsize=(9.6, 3.7), layout="constrained")
+    axes = fig.subplots(1, len(AXES))
+    for ax, axis in zip(axes, AXES, strict=True):
+        for x, (kind, color) in enumerate(zip(kinds, colors, strict=True)):
+            start, tuned = (
+                (ab["table"][kind].get(label) or {}).get("median_rmse", {}).get(axis)
+                for label in ("start", "tuned")
+            )
+            if start is not None and tuned is not None:
+                ax.plot([x, x], [start, tuned], color=color, lw=1.5)
+            if start is not None:
+                ax.plot(x, start, "o", ms=7, mfc="white", mec=color, mew=1.8)
+            if tuned is not None:
+                ax.plot(x, tuned, "o", ms=7, color=color)
+        names = [_name(k) for k in kinds]
+        ax.set_xticks(range(len(kinds)), names, rotation=45, ha="right", fontsize=8)
+        ax.set_xlim(-0.6, len(kinds) - 0.4)
+        ax.set_yscale("log")
+        ax.grid(axis="y", which="both", color="0.9", lw=0.6)
+        ax.set_title(f"median RMSE {'ψ [rad]' if axis == 'psi' else axis + ' [m]'}", fontsize=9)
+    fig.legend(
+        handles=[
+            Line2D([], [], ls="", marker="o", mfc="white", mec="0.3", label="starting gains"),
+            Line2D([], [], ls="", marker="o", color="0.3", label="tuned gains"),
+        ],
+        loc="outside upper center",
+        ncols=2,
+        fontsize=8,
+    )
+    tmp = path.with_suffix(".tmp.png")
+    fig.savefig(tmp, dpi=120)
+    tmp.replace(path)

@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..axes import AXES, ROLL_PITCH, SYMBOLS
 from ..paper import DIFFERENCES, PAPER_MEAN, PAPER_RMSE, PAPER_SCENARIOS
-from ..sim.result import AXES
 from ..store.provenance import provenance
 from ..store.storage import RunDirectoryError, read_json_if_present, write_text
 from . import html as H
@@ -201,7 +201,7 @@ def _six_dof_section(metrics_path: Path) -> str:
     table = read_json_if_present(metrics_path.parent, metrics_path.name)
     if table is None:
         return ""
-    axes = ("x", "y", "z", "psi", "phi", "theta")
+    axes = (*AXES, *ROLL_PITCH)  # the paper's four first
     rows = []
     for label, by_kind in table.items():
         for kind, m in by_kind.items():
@@ -382,7 +382,7 @@ def write_run_figures(
 def comparison_metrics(plan: Plan) -> tuple[list[str], list[list[str]]]:
     """The compare table: header and one row per run (RMSE, MEAN per axis, chattering, …)."""
     header = ["run", "scenario", "controller"]
-    names = ["x", "y", "z", "ψ"]
+    names = [SYMBOLS[a] for a in AXES]
     header += [f"RMSE {a}" for a in names] + [f"MEAN {a}" for a in names]
     header += ["TV mean [kN]", "saturated [%]", "effort [kN s]"]
     rows = []

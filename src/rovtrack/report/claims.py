@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..sim.result import AXES
+from ..axes import AXES, SYMBOLS
 from .figures import window_tv
 from .runset import LoadedRun
 from .style import controller_name
@@ -59,7 +59,7 @@ def _axes_where(better: LoadedRun, worse: LoadedRun, strict: bool = True) -> lis
 
 
 def _axis(ax: str) -> str:
-    return "ψ" if ax == "psi" else ax
+    return SYMBOLS[ax]
 
 
 def _fmt_axes(axes: list[str]) -> str:
@@ -67,9 +67,10 @@ def _fmt_axes(axes: list[str]) -> str:
 
 
 def _observer_claim(label: str, source: str, run: LoadedRun) -> Claim:
+    from ..metrics import rms  # the accumulator law (loads numba): only here
+
     r = run.result
-    err = r.tau_hat_L - r.tau_L
-    rel = np.sqrt(np.mean(err**2, axis=0)) / np.maximum(np.sqrt(np.mean(r.tau_L**2, axis=0)), 1e-12)
+    rel = rms(r.tau_hat_L - r.tau_L) / np.maximum(rms(r.tau_L), 1e-12)  # observer_rmse / RMS
     ok = [ax for ax, v in zip(AXES, rel, strict=True) if v < ACCURATE_OBSERVER]
     detail = ", ".join(f"{_axis(ax)} {100 * v:.1f} %" for ax, v in zip(AXES, rel, strict=True))
     return Claim(

@@ -19,7 +19,8 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from matplotlib.ticker import MaxNLocator
 
-from ..sim.result import AXES, SimResult
+from ..axes import AXES, SYMBOLS
+from ..sim.result import SimResult
 from . import style
 from .decimate import plot_series
 
@@ -219,6 +220,9 @@ def disturbance_figure(trace: Trace, title: str) -> Figure:
     r = trace.result
     if r.tau_hat_L is None:
         raise ValueError(f"{trace.label}: the run has no disturbance observer (no tau_hat_L)")
+    from ..metrics import rms  # the accumulator law (loads numba): only here
+
+    observer_rmse = rms(r.tau_hat_L - r.tau_L)
     with style.context():
         fig = Figure(figsize=(13.0, 8.5), layout="constrained")
         axes = fig.subplots(4, 2, sharex=True, width_ratios=(1.6, 1.0))
@@ -240,9 +244,8 @@ def disturbance_figure(trace: Trace, title: str) -> Figure:
             err = r.tau_hat_L[:, i] - r.tau_L[:, i]
             plot_series(right, r.t, err, color=trace.color, lw=0.9)
             right.axhline(0.0, color="#000000", lw=0.6, zorder=0)
-            rms = float(np.sqrt(np.mean(err**2)))
             unit = "N m" if axis == "psi" else "N"
-            right.set_title(f"RMS {rms:.3g} {unit}", fontsize=9, loc="right")
+            right.set_title(f"RMS {observer_rmse[i]:.3g} {unit}", fontsize=9, loc="right")
             # The first second holds the observer's start-up transient; scale to the rest.
             settled = err[r.t >= min(1.0, float(r.t[-1]) / 2)]
             if settled.size and np.ptp(settled) > 0:
@@ -326,6 +329,8 @@ def thrusters_figure(
     -------
     matplotlib.figure.Figure
     """
+    from ..metrics import saturated_fraction  # the accumulator law (loads numba): only here
+
     widest = max(traces, key=lambda tr: tr.result.u.shape[1])
     m = widest.result.u.shape[1]
     names = list(widest.result.meta.get("thrusters") or [])
@@ -339,6 +344,7 @@ def thrusters_figure(
             r = tr.result
             lower = np.asarray(r.meta.get("lower", np.full(m, np.nan)), dtype=float)
             upper = np.asarray(r.meta.get("upper", np.full(m, np.nan)), dtype=float)
+            saturated = saturated_fraction(r.saturated)
             for j in range(m):
                 ax = axes[j, c]
                 if j >= r.u.shape[1]:  # a run with fewer thrusters than the widest
@@ -356,7 +362,7 @@ def thrusters_figure(
                     ax.set_ylim(lower[j] - 0.08 * span, upper[j] + 0.08 * span)
                 if c == 0:
                     ax.set_ylabel(f"{names[j]}\n$u_{{{j + 1}}}$ [N]")
-                sat = 100.0 * float(r.saturated[:, j].mean())
+                sat = 100.0 * float(saturated[j])
                 if sat > 0:
                     ax.text(
                         0.995,
@@ -413,11 +419,18 @@ def windowed_tv_rate(result: SimResult, window: float) -> tuple[np.ndarray, np.n
     rate : ndarray
         ``(1/window) Σ_k |u[k+1] - u[k]|`` averaged over thrusters, N/s, per window.
     """
-    du = np.abs(np.diff(result.u, axis=0)).mean(axis=1)
-    t = result.t[1:]
+    from ..metrics import total_variation  # the accumulator law (loads numba): only here
+
     n_win = max(1, int(np.ceil((result.t[-1] + result.dt) / window - 1e-9)))
-    idx = np.minimum((t / window + 1e-9).astype(int), n_win - 1)
-    sums = np.bincount(idx, weights=du, minlength=n_win)
+    # step k -> k+1 belongs to the window of t[k+1]; a window's steps end at rows ends[w]
+    idx = np.minimum((result.t[1:] / window + 1e-9).astype(int), n_win - 1)
+    ends = np.searchsorted(idx, np.arange(n_win), side="right")  # idx is non-decreasing
+    sums = np.zeros(n_win)
+    start = 0
+    for w, end in enumerate(ends):
+        if end > start:  # rows start .. end of u hold the steps start+1 .. end
+            sums[w] = total_variation(result.u[start : end + 1]).mean()
+        start = end
     return np.arange(n_win) * window, sums / window
 
 
@@ -537,7 +550,7 @@ def rmse_comparison_figure(
             ax.bar(x - 0.2, p, 0.38, color="white", edgecolor=colors, hatch="///", lw=1.2)
             ax.bar(x + 0.2, o, 0.38, color=colors)
             ax.set_xticks(x, [style.controller_name(k) for k in kinds], fontsize=8)
-            ax.set_title("RMSE " + ("ψ" if axis == "psi" else axis))
+            ax.set_title("RMSE " + SYMBOLS[axis])
             ax.set_ylabel("[rad]" if axis == "psi" else "[m]")
             ax.grid(axis="x", visible=False)
         fig.legend(

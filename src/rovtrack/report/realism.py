@@ -15,13 +15,12 @@ from typing import Any
 
 from matplotlib.figure import Figure
 
+from ..axes import AXES
 from ..store.storage import read_json_if_present
 from . import html as H
 from . import style
 from .render import FigureFile, FigureJob, render
 from .tables import fmt_number
-
-AXES = ("x", "y", "z", "psi")
 
 
 def _read(path: Path) -> dict[str, Any] | None:

@@ -6,7 +6,7 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from ..sim.result import AXES
+from ..axes import AXES, SYMBOLS
 from . import style
 
 AXIS_NAMES: dict[str, str] = {"x": "x [m]", "y": "y [m]", "z": "z [m]", "psi": "ψ [rad]"}
@@ -111,13 +111,13 @@ def extra_metric_rows(metrics: Mapping[str, Mapping[str, Any]]) -> list[tuple[st
     ]
     for axis in AXES:
         unit = "rad" if axis == "psi" else "m"
-        name = "ψ" if axis == "psi" else axis
+        name = SYMBOLS[axis]
         rows.append(
             (f"max |e_{name}| [{unit}]", col(lambda m, a=axis: fmt_number(m["max_abs_error"][a])))
         )
     for axis in AXES:
         unit = "N·m" if axis == "psi" else "N"
-        name = "ψ" if axis == "psi" else axis
+        name = SYMBOLS[axis]
         rows.append(
             (
                 f"observer RMSE {name} [{unit}]",

@@ -1,7 +1,7 @@
 """Tag -> law: the one place where a component's integer tag chooses its law.
 
 Every built-in kind of controller, allocator, disturbance and plant has a tag (``TAG`` of its
-Python class, listed in the kind tables of :mod:`rovtrack.scenario.kinds`). Each function
+Python class, listed in the kind tables of :mod:`rovtrack.scenario.schema`). Each function
 below has one branch per kind and ends in an error: an unknown tag never falls through to
 another kind's law.
 """

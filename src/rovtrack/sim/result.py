@@ -7,13 +7,9 @@ from typing import Any
 
 import numpy as np
 
-#: Suffixes of 4-vectors' columns: generalized axes x/surge, y/sway, z/heave, psi/yaw.
-AXES: tuple[str, ...] = ("x", "y", "z", "psi")
-#: Suffixes of body velocity columns.
-VELOCITY_AXES: tuple[str, ...] = ("u", "v", "w", "r")
-#: The same for a 6-DoF vehicle (docs/spec.md §8): x, y, z, phi, theta, psi (X, Y, Z, K, M, N).
-AXES_6DOF: tuple[str, ...] = ("x", "y", "z", "phi", "theta", "psi")
-VELOCITY_AXES_6DOF: tuple[str, ...] = ("u", "v", "w", "p", "q", "r")
+# Suffixes of the 4- and 6-DoF columns (generalized axes, body velocities): the one table.
+from ..axes import AXES, AXES_6DOF, VELOCITY_AXES, VELOCITY_AXES_6DOF
+
 #: Suffixes of the current's columns (NED velocity components).
 CURRENT_AXES: tuple[str, ...] = ("n", "e", "d")
 #: Series over the 4 controlled axes whatever the vehicle (the observer's).

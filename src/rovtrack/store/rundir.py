@@ -32,6 +32,7 @@ import sys
 import time
 from pathlib import Path
 
+from ..budget import size
 from ..errors import ScenarioError
 
 try:  # POSIX; without it (Windows) liveness falls back to the pid in the name
@@ -189,6 +190,21 @@ def _exchange(a: Path, b: Path) -> bool:
     raise OSError(code, os.strerror(code), str(b))
 
 
+def check_disk(directory: Path, needed: int, what: str) -> None:
+    """:class:`OutputError` when the file system of ``directory`` has less than ``needed`` free."""
+    probe = Path(directory)
+    try:
+        while not probe.exists() and probe != probe.parent:
+            probe = probe.parent
+        free = shutil.disk_usage(probe).free
+    except (OSError, ValueError):  # the path itself is unusable: reported where it is created
+        return
+    if needed > free:
+        raise OutputError(
+            directory, f"{what} needs about {size(needed)} of disk, only {size(free)} free"
+        )
+
+
 class StagedDirectory:
     """Build a directory in a hidden sibling and :meth:`commit` it into place as a whole.
 
@@ -213,8 +229,6 @@ class StagedDirectory:
 
     # -- setup ----------------------------------------------------------------------------
     def __enter__(self) -> StagedDirectory:
-        from ..budget import check_disk
-
         check_output_dir(self.target)
         parent = self.target.parent
         try:

@@ -24,7 +24,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-AXES = ("x", "y", "z", "psi")
+from ..axes import AXES
+
 GAIN_SETS = ("start", "tuned")
 GAIN_SET_NAMES = {"start": "the starting gains", "tuned": "the tuned gains"}
 HELDOUT_CSV = "heldout.csv"
@@ -137,9 +138,9 @@ def ablation(frame: pd.DataFrame) -> dict[str, Any]:
 
 
 def _name(kind: str) -> str:
-    from ..report.style import CONTROLLER_NAMES
-
-    return CONTROLLER_NAMES.get(kind, kind.upper())
+    """A controller in the ablation's sentences: its kind in capitals (DSMC, NDO-PID; the
+    report's names of the paper's three are the same)."""
+    return kind.upper()
 
 
 def _pct(value: float | None) -> str:
@@ -207,48 +208,3 @@ def ablation_markdown(ab: dict[str, Any]) -> str:
     if ab["sentences"]:
         lines += ["", *(f"- {s}" for s in ab["sentences"])]
     return "\n".join(lines) + "\n"
-
-
-def ablation_figure(ab: dict[str, Any], path: Path) -> None:
-    """Median RMSE per axis (one panel each), per controller: the starting gains as an open
-    circle, the tuned gains as a filled one, joined by a line (log scale); written to ``path``
-    (PNG)."""
-    from matplotlib.figure import Figure
-    from matplotlib.lines import Line2D
-
-    from ..report.style import assign_colors
-
-    kinds = list(ab["table"])
-    colors = assign_colors(kinds)
-    fig = Figure(figsize=(9.6, 3.7), layout="constrained")
-    axes = fig.subplots(1, len(AXES))
-    for ax, axis in zip(axes, AXES, strict=True):
-        for x, (kind, color) in enumerate(zip(kinds, colors, strict=True)):
-            start, tuned = (
-                (ab["table"][kind].get(label) or {}).get("median_rmse", {}).get(axis)
-                for label in ("start", "tuned")
-            )
-            if start is not None and tuned is not None:
-                ax.plot([x, x], [start, tuned], color=color, lw=1.5)
-            if start is not None:
-                ax.plot(x, start, "o", ms=7, mfc="white", mec=color, mew=1.8)
-            if tuned is not None:
-                ax.plot(x, tuned, "o", ms=7, color=color)
-        names = [_name(k) for k in kinds]
-        ax.set_xticks(range(len(kinds)), names, rotation=45, ha="right", fontsize=8)
-        ax.set_xlim(-0.6, len(kinds) - 0.4)
-        ax.set_yscale("log")
-        ax.grid(axis="y", which="both", color="0.9", lw=0.6)
-        ax.set_title(f"median RMSE {'ψ [rad]' if axis == 'psi' else axis + ' [m]'}", fontsize=9)
-    fig.legend(
-        handles=[
-            Line2D([], [], ls="", marker="o", mfc="white", mec="0.3", label="starting gains"),
-            Line2D([], [], ls="", marker="o", color="0.3", label="tuned gains"),
-        ],
-        loc="outside upper center",
-        ncols=2,
-        fontsize=8,
-    )
-    tmp = path.with_suffix(".tmp.png")
-    fig.savefig(tmp, dpi=120)
-    tmp.replace(path)

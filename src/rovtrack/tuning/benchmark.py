@@ -26,9 +26,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..axes import AXES
 from ..scheduler import check_scheduler, dask_session
 from ..store.storage import write_json, write_text
-from .ablation import HELDOUT_CSV, ablation, ablation_figure, ablation_markdown, heldout_rows
+from .ablation import HELDOUT_CSV, ablation, ablation_markdown, heldout_rows
 from .outputs import write_outputs
 from .study import (
     DIVERGED_SCORE,
@@ -39,7 +40,6 @@ from .study import (
     starting_gains,
 )
 
-AXES = ("x", "y", "z", "psi")
 BOOTSTRAP_RESAMPLES = 2000
 
 
@@ -90,8 +90,10 @@ def run_benchmark(
     """Tune every kind of ``controllers`` like ``base`` and compare them on the held-out plants.
 
     Writes ``DIR/<kind>/`` (each study and its outputs), ``DIR/benchmark.json``,
-    ``DIR/benchmark.md``, ``DIR/benchmark.png``, ``DIR/heldout.csv`` (every held-out run),
-    ``DIR/ablation.png`` and ``DIR/report.html``; returns what ``benchmark.json`` holds.
+    ``DIR/benchmark.md``, ``DIR/benchmark.png`` and ``DIR/heldout.csv`` (every held-out run);
+    returns what ``benchmark.json`` holds. ``DIR/ablation.png`` and ``DIR/report.html`` are the
+    report's (:func:`rovtrack.report.benchmark.write_benchmark_report`; ``rovtrack benchmark``
+    writes them after this, ``rovtrack report DIR`` again).
     ``workers``, ``scheduler`` and ``client`` as in :func:`rovtrack.tuning.study.run_tuning`
     (one cluster serves every study).
     """
@@ -100,9 +102,6 @@ def run_benchmark(
     plans = {kind: replace(base, controller=kind) for kind in controllers}  # validates each
     with dask_session(scheduler, workers, client) as dask:
         table = _run(base, plans, out_dir, resume, workers, on_trial, dask)
-    from ..report.benchmark import write_benchmark_report
-
-    write_benchmark_report(out_dir)
     return table
 
 
@@ -156,7 +155,6 @@ def _run(base, plans, out_dir, resume, workers, on_trial, dask) -> dict[str, Any
     write_json(out_dir / "benchmark.json", table)
     write_text(out_dir / "benchmark.md", benchmark_markdown(table) + "\n" + ablation_markdown(ab))
     _figure(tuned_scores, out_dir / "benchmark.png")
-    ablation_figure(ab, out_dir / "ablation.png")
     return table
 
 

@@ -224,6 +224,7 @@ def register_benchmark(app: typer.Typer) -> None:
         """
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
+        from ..report.benchmark import write_benchmark_report
         from ..scenario import load_scenario
         from .benchmark import run_benchmark
         from .study import TuningError, TuningPlan
@@ -265,6 +266,7 @@ def register_benchmark(app: typer.Typer) -> None:
                     table = run_benchmark(
                         base, kinds, target, resume, workers, on_trial=done, scheduler=scheduler
                     )
+                write_benchmark_report(target)  # ablation.png and report.html
             except TuningError as exc:
                 console.fail(str(exc))
             except OSError as exc:

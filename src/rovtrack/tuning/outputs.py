@@ -8,10 +8,9 @@ from typing import Any
 
 import numpy as np
 
+from ..axes import AXES
 from ..store.storage import write_json, write_text
 from .study import Evaluator, TuningPlan, TuningResult, starting_gains
-
-AXES = ("x", "y", "z", "psi")
 
 
 def gains_toml(kind: str, gains: dict[str, float]) -> str:

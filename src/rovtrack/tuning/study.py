@@ -41,6 +41,7 @@ import numpy as np
 
 from ..control.registry import CONTROLLERS
 from ..errors import RovtrackError
+from ..metrics import mean_rmse
 from ..montecarlo.sampling import build_run, sample_run
 from ..scenario import Scenario
 from ..scheduler import check_scheduler, dask_session
@@ -69,8 +70,7 @@ class Objective:
         """One plant's score from its metrics."""
         if metrics.get("diverged"):
             return DIVERGED_SCORE
-        rmse = metrics["rmse"]
-        score = float(np.mean([rmse[a] for a in ("x", "y", "z", "psi")]))
+        score = float(mean_rmse(metrics["rmse"]))
         score += self.chattering_weight * metrics["chattering"]["tv_per_second_mean"] / 1000.0
         score += self.saturation_weight * float(np.mean(metrics["saturation"]))
         return score if math.isfinite(score) else DIVERGED_SCORE
