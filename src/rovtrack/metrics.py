@@ -123,11 +123,6 @@ def compute_metrics(result) -> dict[str, Any]:
     return finish(acc, n, m, result.steps, result.dt, has_estimate)
 
 
-def tracking_rmse(error: np.ndarray) -> np.ndarray:
-    """``sqrt((1/n) Σ e_k^2)`` per axis of an ``(n, axes)`` array (for figures and tables)."""
-    return np.sqrt(np.mean(np.asarray(error) ** 2, axis=0))
-
-
 def _series_accumulators(steps: int, m: int, error=None, u=None, saturated=None) -> np.ndarray:
     """:func:`accumulate` over stored series of ``steps`` rows: ``error`` (steps, <= 6), the
     thrusts ``u`` and their ``saturated`` flags (steps, m); those not given are zeros (and no

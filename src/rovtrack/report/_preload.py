@@ -15,7 +15,7 @@ def _warm() -> None:
 
     from matplotlib.figure import Figure
 
-    from . import render, style
+    from . import saving, style
 
     with style.context():
         fig = Figure(figsize=(2.0, 1.0), layout="constrained")
@@ -24,9 +24,9 @@ def _warm() -> None:
         ax.set_ylabel("$u_{1}$ [N]")
         ax.set_title(r"$\hat\tau_L$ — RMS")
         fig.suptitle("warm-up")
-        render._freeze_layout(fig)
+        saving._freeze_layout(fig)
         fig.savefig(io.BytesIO(), format="raw", dpi=style.PNG_DPI)
-        with render._lean_font_subsetting():
+        with saving._lean_font_subsetting():
             fig.savefig(io.BytesIO(), format="pdf")
 
 

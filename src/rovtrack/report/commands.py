@@ -118,8 +118,13 @@ def register(app: typer.Typer) -> None:
     """Add ``plot``, ``compare`` and ``report`` to the ``rovtrack`` app."""
     out = Console()
     err = Console(stderr=True)
+    for command in (_plot_command, _compare_command, _report_command):
+        app.command()(command(out, err))
 
-    @app.command()
+
+def _plot_command(out: Console, err: Console):
+    """``rovtrack plot``, printing on ``out`` and ``err``."""
+
     def plot(
         run_dir: Annotated[
             Path,
@@ -136,7 +141,7 @@ def register(app: typer.Typer) -> None:
         from .workers import start_workers_early
 
         start_workers_early()  # its imports overlap ours and the loading of the run
-        from .build import plan_runs, write_run_figures
+        from .compare import plan_runs, write_run_figures
 
         try:
             plan = plan_runs([run_dir])
@@ -158,7 +163,12 @@ def register(app: typer.Typer) -> None:
             markup=False,
         )
 
-    @app.command()
+    return plot
+
+
+def _compare_command(out: Console, err: Console):
+    """``rovtrack compare``, printing on ``out`` and ``err``."""
+
     def compare(
         run_dirs: Annotated[
             list[Path],
@@ -182,14 +192,11 @@ def register(app: typer.Typer) -> None:
         vector: VectorOpt = "pdf",
     ) -> None:
         """Overlay several runs: the same figures, a metrics table, metrics.csv, compare.html."""
-        from rich.markup import escape
-        from rich.table import Table
-
         _check_vector(err, vector)
         from .workers import start_workers_early
 
         start_workers_early()
-        from .build import comparison_metrics, default_compare_dir, plan_runs, write_comparison
+        from .compare import comparison_metrics, default_compare_dir, plan_runs, write_comparison
 
         try:
             plan = plan_runs(run_dirs, label or None)
@@ -208,19 +215,31 @@ def register(app: typer.Typer) -> None:
             )
         except RovtrackError as exc:
             raise _fail(err, str(exc), 1) from None
-        header, rows = comparison_metrics(plan)
-        keep = [0, *range(3, 7), header.index("TV mean [kN]"), header.index("saturated [%]")]
-        table = Table(
-            title="compared runs (all metrics: compare.html, metrics.csv)", title_justify="left"
-        )
-        for i in keep:
-            table.add_column(escape(header[i]), justify="left" if i == 0 else "right")
-        for row in rows:
-            table.add_row(*(escape(row[i]) for i in keep))
-        out.print(table)
+        out.print(_comparison_table(*comparison_metrics(plan)))
         out.print(f"report: {page}", highlight=False, markup=False)
 
-    @app.command()
+    return compare
+
+
+def _comparison_table(header: list[str], rows: list[list[str]]):
+    """The terminal's short form of the compare table: RMSE per axis, mean TV, saturation."""
+    from rich.markup import escape
+    from rich.table import Table
+
+    keep = [0, *range(3, 7), header.index("TV mean [kN]"), header.index("saturated [%]")]
+    table = Table(
+        title="compared runs (all metrics: compare.html, metrics.csv)", title_justify="left"
+    )
+    for i in keep:
+        table.add_column(escape(header[i]), justify="left" if i == 0 else "right")
+    for row in rows:
+        table.add_row(*(escape(row[i]) for i in keep))
+    return table
+
+
+def _report_command(out: Console, err: Console):
+    """``rovtrack report``, printing on ``out`` and ``err``."""
+
     def report(
         out_dir: Annotated[
             Path,
@@ -246,3 +265,5 @@ def register(app: typer.Typer) -> None:
         except RovtrackError as exc:
             raise _fail(err, str(exc), 1) from None
         out.print(f"report: {page}", highlight=False, markup=False)
+
+    return report

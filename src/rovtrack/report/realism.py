@@ -166,8 +166,6 @@ def realistic_section(
     ``figures`` are the saved :func:`realistic_figure_jobs` by stem; without them the section
     draws its figures itself, into ``base/figures``.
     """
-    from ..control.registry import PAPER_CONTROLLERS
-
     single = _read(directory / "metrics.json")
     study = _read(directory / "realism.json")
     if single is None and study is None:
@@ -195,47 +193,55 @@ def realistic_section(
         if nav is not None:
             parts.append(H.figure_html(nav, base))
     if study is not None:
-        parts.append("<h3>Paired Monte Carlo: paper mode against realism</h3>")
-        rows = []
-        for label, entry in study["scenarios"].items():
-            for mode in ("paper", "realistic"):
-                s = entry[mode]
-                for kind, c in s["controllers"].items():
-                    rows.append(
-                        [
-                            f"{label} {mode} / {kind}",
-                            *(fmt_number(c["median_rmse"][a]) for a in AXES),
-                            fmt_number(c["median_score"]),
-                            f"{100 * c['wins']:.0f} %",
-                            str(c["diverged"]),
-                        ]
-                    )
-        header = ["plants", *(f"median RMSE {a}" for a in AXES), "median score", "wins", "div."]
-        parts.append(H.simple_table_html(header, rows))
-        effect_rows = []
-        for label, entry in study["scenarios"].items():
-            for effect, s in entry.get("effects", {}).items():
-                c = s["controllers"]
-                effect_rows.append(
-                    [
-                        f"{label}: {effect}",
-                        *(fmt_number(c[k]["median_score"]) for k in PAPER_CONTROLLERS),
-                        *(f"{100 * c[k]['wins']:.0f} %" for k in PAPER_CONTROLLERS),
-                        "yes" if s["ordering_holds"] else "no",
-                    ]
-                )
-        if effect_rows:
-            parts.append("<h3>One effect at a time (same plants)</h3>")
-            head = [
-                "effect",
-                *(f"median score {k}" for k in PAPER_CONTROLLERS),
-                *(f"wins {k}" for k in PAPER_CONTROLLERS),
-                "ordering holds",
-            ]
-            parts.append(H.simple_table_html(head, effect_rows))
-        items = "".join(f"<li>{H.esc(line)}</li>" for line in verdict_lines(study)[1:])
-        parts.append(f"<ul>{items}</ul>")
-        if "realism" in figures:
-            parts.append(H.figure_html(figures["realism"], base))
+        parts += _study_part(study, figures, base)
     parts.append("</section>")
     return "".join(parts)
+
+
+def _study_part(study: dict[str, Any], figures: Mapping[str, FigureFile], base: Path) -> list[str]:
+    """The section's paired Monte Carlo study: the table, one effect at a time, the verdicts."""
+    from ..control.registry import PAPER_CONTROLLERS
+
+    parts = ["<h3>Paired Monte Carlo: paper mode against realism</h3>"]
+    rows = []
+    for label, entry in study["scenarios"].items():
+        for mode in ("paper", "realistic"):
+            s = entry[mode]
+            for kind, c in s["controllers"].items():
+                rows.append(
+                    [
+                        f"{label} {mode} / {kind}",
+                        *(fmt_number(c["median_rmse"][a]) for a in AXES),
+                        fmt_number(c["median_score"]),
+                        f"{100 * c['wins']:.0f} %",
+                        str(c["diverged"]),
+                    ]
+                )
+    header = ["plants", *(f"median RMSE {a}" for a in AXES), "median score", "wins", "div."]
+    parts.append(H.simple_table_html(header, rows))
+    effect_rows = []
+    for label, entry in study["scenarios"].items():
+        for effect, s in entry.get("effects", {}).items():
+            c = s["controllers"]
+            effect_rows.append(
+                [
+                    f"{label}: {effect}",
+                    *(fmt_number(c[k]["median_score"]) for k in PAPER_CONTROLLERS),
+                    *(f"{100 * c[k]['wins']:.0f} %" for k in PAPER_CONTROLLERS),
+                    "yes" if s["ordering_holds"] else "no",
+                ]
+            )
+    if effect_rows:
+        parts.append("<h3>One effect at a time (same plants)</h3>")
+        head = [
+            "effect",
+            *(f"median score {k}" for k in PAPER_CONTROLLERS),
+            *(f"wins {k}" for k in PAPER_CONTROLLERS),
+            "ordering holds",
+        ]
+        parts.append(H.simple_table_html(head, effect_rows))
+    items = "".join(f"<li>{H.esc(line)}</li>" for line in verdict_lines(study)[1:])
+    parts.append(f"<ul>{items}</ul>")
+    if "realism" in figures:
+        parts.append(H.figure_html(figures["realism"], base))
+    return parts

@@ -266,13 +266,13 @@ def register_benchmark(app: typer.Typer) -> None:
                     table = run_benchmark(
                         base, kinds, target, resume, workers, on_trial=done, scheduler=scheduler
                     )
-                write_benchmark_report(target)  # ablation.png and report.html
             except TuningError as exc:
                 console.fail(str(exc))
             except OSError as exc:
                 _unreachable(exc)
             except KeyboardInterrupt:
                 _interrupted(target)
+            write_benchmark_report(target)  # ablation.png and report.html (the report's)
         for kind, entry in table["controllers"].items():
             console.out.print(
                 f"{kind}: held-out objective {entry['start']['objective']:.4g} "
