@@ -147,7 +147,8 @@ def test_the_models_are_the_components_modules():
 
 
 def test_dof_dependent_operations_dispatch_on_the_plant():
-    from rovtrack.metrics import AXES_4DOF, AXES_6DOF
+    from rovtrack.axes import AXES as AXES_4DOF
+    from rovtrack.axes import AXES_6DOF
 
     assert kinds.plant_laws(4) is dof4 and kinds.plant_laws(6) is dof6
     with pytest.raises(kinds.UnknownKind, match=r"no plant of 5 DoF \(plants: dof4, dof6\)"):

@@ -11,6 +11,7 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from ..axes import AXES
 from ..console import check_choice, err, errors, out
 from ..paper import DIFFERENCES, PAPER_RMSE, PAPER_SCENARIOS
 from .options import TIMESERIES_FORMATS, EngineOpt, FormatOpt, engine_names
@@ -168,7 +169,7 @@ def comparison_table(label: str, ours: dict) -> Table:
     for kind in ours:
         table.add_column(f"{kind}\npaper", justify="right")
         table.add_column(f"{kind}\nrovtrack", justify="right")
-    for axis in ("x", "y", "z", "psi"):
+    for axis in AXES:
         row = [axis]
         for kind, metrics in ours.items():
             row += [f"{PAPER_RMSE[label][kind][axis]:.5f}", f"{metrics['rmse'][axis]:.5f}"]

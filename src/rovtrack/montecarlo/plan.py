@@ -15,9 +15,9 @@ from typing import Any, Literal
 
 import pandas as pd
 
+from ..axes import AXES
 from ..scenario import Scenario
 from ..sim.batch import run_batch
-from ..sim.result import AXES
 from ..store.fingerprint import (
     scenario_files,
     scenario_fingerprint,

@@ -8,7 +8,6 @@ beside realism) and says, in words, whether the paper's ordering survives.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from functools import partial
 from pathlib import Path
@@ -16,19 +15,18 @@ from typing import Any
 
 from matplotlib.figure import Figure
 
+from ..axes import AXES
+from ..store.storage import read_json_if_present
 from . import html as H
 from . import style
 from .render import FigureFile, FigureJob, render
 from .tables import fmt_number
 
-AXES = ("x", "y", "z", "psi")
-
 
 def _read(path: Path) -> dict[str, Any] | None:
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
+    """The JSON object at ``path``; None when it does not exist (the section is optional: only
+    ``reproduce --realistic`` writes it); a damaged file is a RunDirectoryError naming it."""
+    return read_json_if_present(path.parent, path.name)
 
 
 def verdict_lines(study: dict[str, Any]) -> list[str]:
@@ -124,17 +122,14 @@ def realistic_figure_jobs(directory: Path) -> list[FigureJob]:
     truth (``realism-navigation``, when ``directory/runs/B/ndo-stdsmc`` has sensors), and the
     Monte Carlo study's scores (``realism``, when ``directory/realism.json`` exists).
     """
-    from ..store.storage import RunDirectoryError
     from .runset import load_run
 
     directory = Path(directory)
     jobs = []
-    if _read(directory / "metrics.json") is not None:
-        try:
-            run = load_run(directory / "runs" / "B" / "ndo-stdsmc").result
-        except RunDirectoryError:
-            run = None
-        if run is not None and run.eta_meas is not None:
+    single = _read(directory / "metrics.json")
+    if single is not None and "ndo-stdsmc" in single.get("B", {}):
+        run = load_run(directory / "runs" / "B" / "ndo-stdsmc").result  # damaged: an error
+        if run.eta_meas is not None:
             jobs.append(
                 FigureJob(
                     "realism-navigation",
@@ -171,8 +166,6 @@ def realistic_section(
     ``figures`` are the saved :func:`realistic_figure_jobs` by stem; without them the section
     draws its figures itself, into ``base/figures``.
     """
-    from ..control.registry import PAPER_CONTROLLERS
-
     single = _read(directory / "metrics.json")
     study = _read(directory / "realism.json")
     if single is None and study is None:
@@ -200,47 +193,55 @@ def realistic_section(
         if nav is not None:
             parts.append(H.figure_html(nav, base))
     if study is not None:
-        parts.append("<h3>Paired Monte Carlo: paper mode against realism</h3>")
-        rows = []
-        for label, entry in study["scenarios"].items():
-            for mode in ("paper", "realistic"):
-                s = entry[mode]
-                for kind, c in s["controllers"].items():
-                    rows.append(
-                        [
-                            f"{label} {mode} / {kind}",
-                            *(fmt_number(c["median_rmse"][a]) for a in AXES),
-                            fmt_number(c["median_score"]),
-                            f"{100 * c['wins']:.0f} %",
-                            str(c["diverged"]),
-                        ]
-                    )
-        header = ["plants", *(f"median RMSE {a}" for a in AXES), "median score", "wins", "div."]
-        parts.append(H.simple_table_html(header, rows))
-        effect_rows = []
-        for label, entry in study["scenarios"].items():
-            for effect, s in entry.get("effects", {}).items():
-                c = s["controllers"]
-                effect_rows.append(
-                    [
-                        f"{label}: {effect}",
-                        *(fmt_number(c[k]["median_score"]) for k in PAPER_CONTROLLERS),
-                        *(f"{100 * c[k]['wins']:.0f} %" for k in PAPER_CONTROLLERS),
-                        "yes" if s["ordering_holds"] else "no",
-                    ]
-                )
-        if effect_rows:
-            parts.append("<h3>One effect at a time (same plants)</h3>")
-            head = [
-                "effect",
-                *(f"median score {k}" for k in PAPER_CONTROLLERS),
-                *(f"wins {k}" for k in PAPER_CONTROLLERS),
-                "ordering holds",
-            ]
-            parts.append(H.simple_table_html(head, effect_rows))
-        items = "".join(f"<li>{H.esc(line)}</li>" for line in verdict_lines(study)[1:])
-        parts.append(f"<ul>{items}</ul>")
-        if "realism" in figures:
-            parts.append(H.figure_html(figures["realism"], base))
+        parts += _study_part(study, figures, base)
     parts.append("</section>")
     return "".join(parts)
+
+
+def _study_part(study: dict[str, Any], figures: Mapping[str, FigureFile], base: Path) -> list[str]:
+    """The section's paired Monte Carlo study: the table, one effect at a time, the verdicts."""
+    from ..control.registry import PAPER_CONTROLLERS
+
+    parts = ["<h3>Paired Monte Carlo: paper mode against realism</h3>"]
+    rows = []
+    for label, entry in study["scenarios"].items():
+        for mode in ("paper", "realistic"):
+            s = entry[mode]
+            for kind, c in s["controllers"].items():
+                rows.append(
+                    [
+                        f"{label} {mode} / {kind}",
+                        *(fmt_number(c["median_rmse"][a]) for a in AXES),
+                        fmt_number(c["median_score"]),
+                        f"{100 * c['wins']:.0f} %",
+                        str(c["diverged"]),
+                    ]
+                )
+    header = ["plants", *(f"median RMSE {a}" for a in AXES), "median score", "wins", "div."]
+    parts.append(H.simple_table_html(header, rows))
+    effect_rows = []
+    for label, entry in study["scenarios"].items():
+        for effect, s in entry.get("effects", {}).items():
+            c = s["controllers"]
+            effect_rows.append(
+                [
+                    f"{label}: {effect}",
+                    *(fmt_number(c[k]["median_score"]) for k in PAPER_CONTROLLERS),
+                    *(f"{100 * c[k]['wins']:.0f} %" for k in PAPER_CONTROLLERS),
+                    "yes" if s["ordering_holds"] else "no",
+                ]
+            )
+    if effect_rows:
+        parts.append("<h3>One effect at a time (same plants)</h3>")
+        head = [
+            "effect",
+            *(f"median score {k}" for k in PAPER_CONTROLLERS),
+            *(f"wins {k}" for k in PAPER_CONTROLLERS),
+            "ordering holds",
+        ]
+        parts.append(H.simple_table_html(head, effect_rows))
+    items = "".join(f"<li>{H.esc(line)}</li>" for line in verdict_lines(study)[1:])
+    parts.append(f"<ul>{items}</ul>")
+    if "realism" in figures:
+        parts.append(H.figure_html(figures["realism"], base))
+    return parts

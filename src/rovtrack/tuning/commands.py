@@ -224,6 +224,7 @@ def register_benchmark(app: typer.Typer) -> None:
         """
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
+        from ..report.benchmark import write_benchmark_report
         from ..scenario import load_scenario
         from .benchmark import run_benchmark
         from .study import TuningError, TuningPlan
@@ -271,6 +272,7 @@ def register_benchmark(app: typer.Typer) -> None:
                 _unreachable(exc)
             except KeyboardInterrupt:
                 _interrupted(target)
+            write_benchmark_report(target)  # ablation.png and report.html (the report's)
         for kind, entry in table["controllers"].items():
             console.out.print(
                 f"{kind}: held-out objective {entry['start']['objective']:.4g} "
