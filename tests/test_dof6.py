@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from oracle import rk4_step
+from oracle import Plant6, S, coriolis6, run6
 from rovtrack.actuators.thrusters import ThrusterConfig
 from rovtrack.cli import app
 from rovtrack.errors import ScenarioError, SimulationDiverged
@@ -50,103 +50,31 @@ T3 = np.diag([1.0, -1.0, -1.0])
 G = 9.81
 
 
-# -- the oracle: Fossen 2021 written plainly -----------------------------------------------------
-def S(a):
-    return np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
-
-
+# -- the oracle: Fossen 2021 written plainly (tests/oracle.py), RexROV from uuv's numbers ----
 def oracle_rexrov():
-    """M_RB, M_A, D_lin, D_quad, W, B, r_g, r_b of RexROV in FRD axes, from uuv's raw numbers."""
+    """RexROV in FRD axes as an :class:`oracle.Plant6`, from uuv's raw numbers."""
     m = DATA["mass"]
     inertia = T3 @ np.array(DATA["inertia"]) @ T3
     r_g = T3 @ np.array(DATA["cog"])
     M_RB = np.block([[m * np.eye(3), -m * S(r_g)], [m * S(r_g), inertia - m * S(r_g) @ S(r_g)]])
     A = T6 @ np.array(DATA["added_mass"]) @ T6
-    M_A = 0.5 * (A + A.T)
-    W = m * G
-    B = DATA["fluid_density"] * G * DATA["volume"]
-    r_b = T3 @ np.array(DATA["cob"])
-    return dict(
+    return Plant6(
         M_RB=M_RB,
-        M_A=M_A,
+        M_A=0.5 * (A + A.T),
         Dl=-np.array(DATA["linear_damping"]),
         Dq=-np.array(DATA["quadratic_damping"]),
-        W=W,
-        B=B,
+        W=m * G,
+        B=DATA["fluid_density"] * G * DATA["volume"],
         r_g=r_g,
-        r_b=r_b,
+        r_b=T3 @ np.array(DATA["cob"]),
     )
-
-
-def C_of(M, nu):
-    """Fossen's skew-symmetric parametrization of C(nu) from a 6x6 mass matrix (3.46)."""
-    M = 0.5 * (M + M.T)
-    a = M[:3, :3] @ nu[:3] + M[:3, 3:] @ nu[3:]
-    b = M[3:, :3] @ nu[:3] + M[3:, 3:] @ nu[3:]
-    return np.block([[np.zeros((3, 3)), -S(a)], [-S(a), -S(b)]])
-
-
-def g_of(p, eta):
-    """Restoring forces of a submerged body (4.6)."""
-    phi, th = eta[3], eta[4]
-    W, B, (xg, yg, zg), (xb, yb, zb) = p["W"], p["B"], p["r_g"], p["r_b"]
-    return np.array(
-        [
-            (W - B) * math.sin(th),
-            -(W - B) * math.cos(th) * math.sin(phi),
-            -(W - B) * math.cos(th) * math.cos(phi),
-            -(yg * W - yb * B) * math.cos(th) * math.cos(phi)
-            + (zg * W - zb * B) * math.cos(th) * math.sin(phi),
-            (zg * W - zb * B) * math.sin(th) + (xg * W - xb * B) * math.cos(th) * math.cos(phi),
-            -(xg * W - xb * B) * math.cos(th) * math.sin(phi) - (yg * W - yb * B) * math.sin(th),
-        ]
-    )
-
-
-def J_of(eta):
-    phi, th, psi = eta[3:]
-    cf, sf, ct, st, cp, sp = (
-        math.cos(phi),
-        math.sin(phi),
-        math.cos(th),
-        math.sin(th),
-        math.cos(psi),
-        math.sin(psi),
-    )
-    R = np.array(
-        [
-            [cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
-            [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
-            [-st, ct * sf, ct * cf],
-        ]
-    )
-    T = np.array([[1, sf * st / ct, cf * st / ct], [0, cf, -sf], [0, sf / ct, cf / ct]])
-    return np.block([[R, np.zeros((3, 3))], [np.zeros((3, 3)), T]])
-
-
-def oracle_run(p, eta0, nu0, tau, dt, steps):
-    """RK4 of eta_dot = J nu, M nu_dot = tau - C_RB nu - C_A nu - D nu - g; eta, nu per step."""
-    M = p["M_RB"] + p["M_A"]
-    Minv = np.linalg.inv(M)
-
-    def f(eta, nu):
-        D = np.diag(p["Dl"] + p["Dq"] * np.abs(nu))
-        rhs = tau - C_of(p["M_RB"], nu) @ nu - C_of(p["M_A"], nu) @ nu - D @ nu - g_of(p, eta)
-        return J_of(eta) @ nu, Minv @ rhs
-
-    eta, nu = np.array(eta0, float), np.array(nu0, float)
-    out_eta, out_nu = [], []
-    for _ in range(steps):
-        out_eta.append(eta.copy())
-        out_nu.append(nu.copy())
-        eta, nu = rk4_step(lambda t, e, n: f(e, n), 0.0, eta, nu, dt)
-    return np.array(out_eta), np.array(out_nu)
 
 
 OPEN_LOOP = """
 name = "open-loop"
 duration = {duration}
 dt = 0.01
+{top}
 [vehicle]
 preset = "{preset}"
 {vehicle}
@@ -175,8 +103,10 @@ def open_loop(
     command="tau = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]",
     vehicle="",
     extra="",
+    top="",
 ):
     text = OPEN_LOOP.format(
+        top=top,
         duration=duration,
         preset=preset,
         vehicle=vehicle,
@@ -194,11 +124,11 @@ def test_rexrov_preset_is_uuv_simulators_vehicle():
     vehicle = load_preset("rexrov")
     model = VehicleModel6.from_params(vehicle.params)
     p = oracle_rexrov()
-    np.testing.assert_allclose(model.rigid_mass, p["M_RB"], rtol=1e-12, atol=1e-9)
-    np.testing.assert_allclose(model.added_mass, p["M_A"], rtol=1e-12, atol=1e-9)
-    assert model.weight == pytest.approx(p["W"], rel=1e-12)
-    assert model.buoyancy == pytest.approx(p["B"], rel=1e-12)
-    np.testing.assert_allclose(model.r_b, p["r_b"], atol=1e-12)
+    np.testing.assert_allclose(model.rigid_mass, p.M_RB, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(model.added_mass, p.M_A, rtol=1e-12, atol=1e-9)
+    assert model.weight == pytest.approx(p.W, rel=1e-12)
+    assert model.buoyancy == pytest.approx(p.B, rel=1e-12)
+    np.testing.assert_allclose(model.r_b, p.r_b, atol=1e-12)
 
 
 @pytest.mark.fixture
@@ -225,7 +155,7 @@ def test_open_loop_rexrov_equals_fossen_written_plainly(write_scenario, run):
     # the allocation meets the wrench exactly (B_T has rank 6, no thruster saturates)
     assert not result.saturated.any()
     np.testing.assert_allclose(result.tau_T, np.tile(tau, (result.steps, 1)), atol=1e-9)
-    eta, nu = oracle_run(oracle_rexrov(), eta0, nu0, result.tau_T[0], 0.01, result.steps)
+    eta, nu = run6(oracle_rexrov(), eta0, nu0, result.tau_T[0], 0.01, result.steps)
     np.testing.assert_allclose(result.eta, eta, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(result.nu, nu, rtol=1e-9, atol=1e-9)
 
@@ -235,11 +165,41 @@ def test_free_decay_from_a_tilt_equals_the_oracle(write_scenario):
     eta0 = [0.0, 0.0, 10.0, 0.3, -0.2, 1.0]
     sc = open_loop(write_scenario, duration=20.0, eta=eta0)
     result = simulate_compiled(sc.build())
-    eta, nu = oracle_run(oracle_rexrov(), eta0, [0.0] * 6, np.zeros(6), 0.01, result.steps)
+    eta, nu = run6(oracle_rexrov(), eta0, [0.0] * 6, np.zeros(6), 0.01, result.steps)
     np.testing.assert_allclose(result.eta, eta, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(result.nu, nu, rtol=1e-9, atol=1e-9)
     # metacentric restoring: roll and pitch decay (damped) towards zero
     assert abs(result.eta[-1, 3]) < 0.1 * 0.3 and abs(result.eta[-1, 4]) < 0.1 * 0.2
+
+
+CURRENTS = {
+    "constant": "[current]\nkind = 'constant'\nspeed = 0.6\ndirection_deg = 50.0",
+    "gauss-markov": "[current]\nkind = 'gauss-markov'\nspeed = 0.5\ndirection_deg = -30.0\n"
+    "sigma = 0.3\ntime_constant = 0.5",
+}
+
+
+@pytest.mark.fixture
+@pytest.mark.parametrize("current", sorted(CURRENTS))
+@pytest.mark.parametrize("run", [simulate, simulate_compiled], ids=["python", "compiled"])
+def test_rexrov_in_a_current_equals_fossens_relative_equations(write_scenario, run, current):
+    """Fossen's relative-velocity model (tests/oracle.py) in the current the run logged: the
+    added mass and the damping act on ``nu_r = nu - nu_c``, ``M_RB`` on ``nu`` over ground."""
+    tau = [900.0, 400.0, -300.0, 100.0, -150.0, 300.0]
+    eta0 = [0.0, 0.0, 10.0, 0.1, -0.05, 0.4]
+    nu0 = [0.4, -0.2, 0.1, 0.02, -0.03, 0.05]
+    sc = open_loop(write_scenario, duration=8.0, eta=eta0, nu=nu0, command=f"tau = {tau}",
+                   extra=CURRENTS[current], top="noise_seed = 5")  # fmt: skip
+    result = run(sc.build())
+    water = result.current
+    if current == "gauss-markov":  # the water does move from step to step
+        assert np.ptp(water, axis=0).min() > 0.1
+    eta, nu = run6(oracle_rexrov(), eta0, nu0, result.tau_T[0], 0.01, result.steps, water)
+    np.testing.assert_allclose(result.eta, eta, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(result.nu, nu, rtol=1e-9, atol=1e-9)
+    # the current matters: still water's run is far from this one
+    still, _ = run6(oracle_rexrov(), eta0, nu0, result.tau_T[0], 0.01, result.steps)
+    assert np.abs(still - eta).max() > 0.5
 
 
 @pytest.mark.fixture
@@ -253,16 +213,16 @@ def test_coriolis_is_skew_symmetric():
         # and equals Fossen's matrix form C(nu) nu
         p = oracle_rexrov()
         np.testing.assert_allclose(
-            c, (C_of(p["M_RB"], nu) + C_of(p["M_A"], nu)) @ nu, rtol=1e-10, atol=1e-9
+            c, (coriolis6(p.M_RB, nu) + coriolis6(p.M_A, nu)) @ nu, rtol=1e-10, atol=1e-9
         )
 
 
 def test_restoring_forces_equal_fossens():
     model = VehicleModel6.from_params(load_preset("haima-6dof").params)
     eta = np.array([0.0, 0.0, 5.0, 0.2, -0.3, 0.7])
-    p = dict(W=model.weight, B=model.buoyancy, r_g=model.r_g, r_b=model.r_b)
+    p = Plant6(None, None, None, None, model.weight, model.buoyancy, model.r_g, model.r_b)
     nonlinear = nonlinear_terms(model, np.zeros(6), eta)
-    np.testing.assert_allclose(nonlinear, g_of(p, eta), rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(nonlinear, p.restoring(eta), rtol=1e-12, atol=1e-9)
 
 
 def test_energy_never_increases_when_neutral_without_thrust(write_scenario):
@@ -389,7 +349,7 @@ def test_vehicle_command_shows_the_numbers():
     assert result.exit_code == 0, result.output
     info = json.loads(result.output)
     assert info["dof"] == 6 and len(info["thrusters"]) == 8 and info["rank_B_T"] == 6
-    assert info["W_minus_B"] == pytest.approx(oracle_rexrov()["W"] - oracle_rexrov()["B"])
+    assert info["W_minus_B"] == pytest.approx(oracle_rexrov().W - oracle_rexrov().B)
     assert info["GM_T"] == pytest.approx(0.3)
     text = runner.invoke(app, ["vehicle", "haima-6dof"])
     assert text.exit_code == 0 and "roll natural period" in text.output

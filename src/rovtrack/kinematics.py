@@ -5,8 +5,11 @@ Frames: inertial NED (x north, y east, z down), body FRD (x forward, y starboard
 block. 6 DoF: ``eta = [x, y, z, phi, theta, psi]`` (ZYX Euler angles),
 ``nu = [u, v, w, p, q, r]``, ``J(eta) = diag(R_zyx, T_zyx)`` (Fossen 2021, §2.2.1).
 
-The scalar laws (``wrap``, ``sign``, the rotations written into ``out`` arrays) are the ones
-both engines run; the matrix helpers at the end build whole matrices for tests and users.
+The scalar laws (``wrap``, ``sign``, the rotations :func:`yaw_rotate` and
+:func:`yaw_rotate_transpose` of ``J(psi)``, :func:`rotate` and :func:`rotate_transpose` of
+``R_zyx``, :func:`rotation_zyx`, :func:`euler_rates`) are the only copies: the plant, the
+controllers, the disturbances and the currents call them. The matrix helpers at the end build
+whole matrices from them for tests and users.
 """
 
 from __future__ import annotations
@@ -45,6 +48,21 @@ def wrap(a):
     return (a + math.pi) % TWO_PI - math.pi
 
 
+@law(inline="ir")
+def yaw_rotate(c, s, x, y):
+    """``J(psi)`` of (1) on the x-y pair (body to inertial): ``(c x - s y, s x + c y)``.
+
+    ``c, s`` = cos, sin psi; the z and yaw components pass unchanged.
+    """
+    return c * x - s * y, s * x + c * y
+
+
+@law(inline="ir")
+def yaw_rotate_transpose(c, s, x, y):
+    """``J(psi)^T = J(psi)^-1`` on the x-y pair (inertial to body): ``(c x + s y, -s x + c y)``."""
+    return c * x + s * y, -s * x + c * y
+
+
 @law(inline="llvm")
 def rotation_zyx(cf, sf, ct, st, cp, sp, R, o):
     """``R_zyx(phi, theta, psi)`` (body to NED; Fossen 2021 (2.18)) into ``R[o:o+9]`` row-major.
@@ -76,26 +94,33 @@ def euler_rates(cf, sf, ct, st, nu, eta_dot, s):
 
 
 @law(inline="ir")
-def transpose_rotate(R, o, v, i):
-    """``R^T v[i:i+3]`` in place (NED to body), ``R`` row-major at ``R[o:o+9]``."""
-    v0, v1, v2 = v[i], v[i + 1], v[i + 2]
-    v[i] = R[o + 0] * v0 + R[o + 3] * v1 + R[o + 6] * v2
-    v[i + 1] = R[o + 1] * v0 + R[o + 4] * v1 + R[o + 7] * v2
-    v[i + 2] = R[o + 2] * v0 + R[o + 5] * v1 + R[o + 8] * v2
+def rotate(R, o, x, y, z):
+    """``R [x, y, z]`` (body to NED), ``R`` row-major at ``R[o:o+9]``."""
+    return (
+        R[o + 0] * x + R[o + 1] * y + R[o + 2] * z,
+        R[o + 3] * x + R[o + 4] * y + R[o + 5] * z,
+        R[o + 6] * x + R[o + 7] * y + R[o + 8] * z,
+    )
+
+
+@law(inline="ir")
+def rotate_transpose(R, o, x, y, z):
+    """``R^T [x, y, z]`` (NED to body), ``R`` row-major at ``R[o:o+9]``."""
+    return (
+        R[o + 0] * x + R[o + 3] * y + R[o + 6] * z,
+        R[o + 1] * x + R[o + 4] * y + R[o + 7] * z,
+        R[o + 2] * x + R[o + 5] * y + R[o + 8] * z,
+    )
 
 
 # -- whole matrices (numpy), for users and tests ------------------------------------------------
-def wrap_angle(a):
-    """Wrap angles (rad, scalars or arrays) to ``[-pi, pi)``, as :func:`wrap`."""
-    return np.mod(np.asarray(a) + np.pi, 2.0 * np.pi) - np.pi
-
-
 def rotation(psi: float) -> np.ndarray:
-    """``J(psi)`` of (1) as a 4x4 matrix: body velocities to inertial rates."""
+    """``J(psi)`` of (1) as a 4x4 matrix (:func:`yaw_rotate`): body velocities to inertial rates."""
     c, s = math.cos(psi), math.sin(psi)
-    return np.array(
-        [[c, -s, 0.0, 0.0], [s, c, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
-    )
+    J = np.eye(4)
+    J[0, 0], J[1, 0] = yaw_rotate.py_func(c, s, 1.0, 0.0)
+    J[0, 1], J[1, 1] = yaw_rotate.py_func(c, s, 0.0, 1.0)
+    return J
 
 
 def rotation_inverse(psi: float) -> np.ndarray:
@@ -140,10 +165,3 @@ def kinematic_matrix(eta: np.ndarray) -> np.ndarray:
         J[3:, 3:] = euler_rate_matrix(eta[3], eta[4])
         return J
     raise ValueError(f"expected a pose of 4 or 6 numbers, got shape {eta.shape}")
-
-
-def pose_error(eta_d: np.ndarray, eta: np.ndarray) -> np.ndarray:
-    """Tracking error ``eta_d - eta`` of 4-DoF poses with the yaw wrapped (docs/spec.md §1)."""
-    e = np.asarray(eta_d, dtype=float) - np.asarray(eta, dtype=float)
-    e[..., 3] = wrap_angle(e[..., 3])
-    return e

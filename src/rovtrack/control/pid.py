@@ -36,7 +36,7 @@ from typing import ClassVar
 import numpy as np
 
 from .._jit import law
-from ..kinematics import wrap
+from ..kinematics import wrap, yaw_rotate, yaw_rotate_transpose
 from ..vehicle import dof4
 from ..vehicle.model import VehicleModel
 from . import observer, windup
@@ -75,17 +75,13 @@ def command(tag, p, z, eta, nu, ref, k, tau_c, scratch):
         z[Z_E + i] = ref[k, i] - eta[i]
     z[Z_E + 3] = wrap(z[Z_E + 3])
     # e_dot = eta_d_dot - J(psi) nu
-    rate0 = c * nu[0] - s * nu[1]
-    rate1 = s * nu[0] + c * nu[1]
+    rate0, rate1 = yaw_rotate(c, s, nu[0], nu[1])
     a = scratch  # the inertial PID term, then rotated into the body frame
     for i in range(4):
         rate = rate0 if i == 0 else (rate1 if i == 1 else nu[i])
         e_dot = ref[k, 4 + i] - rate
         a[i] = p[P_KP + i] * z[Z_E + i] + p[P_KI + i] * z[Z_INT + i] + p[P_KD + i] * e_dot
-    body0 = c * a[0] + s * a[1]
-    body1 = -s * a[0] + c * a[1]
-    a[0] = body0
-    a[1] = body1
+    a[0], a[1] = yaw_rotate_transpose(c, s, a[0], a[1])
     model_terms = scratch[4:8]
     if tag == FL_PID_TAG:
         dof4.nonlinear_terms(p, nu, model_terms)
@@ -93,9 +89,7 @@ def command(tag, p, z, eta, nu, ref, k, tau_c, scratch):
             tau_c[i] = model_terms[i] + p[P_MODEL + dof4.MASS + i] * a[i]
     else:
         # reference feed-forward N0(v_d), v_d = J^T eta_d_dot (held in tau_c for the call)
-        d0, d1 = ref[k, 4], ref[k, 5]
-        tau_c[0] = c * d0 + s * d1
-        tau_c[1] = -s * d0 + c * d1
+        tau_c[0], tau_c[1] = yaw_rotate_transpose(c, s, ref[k, 4], ref[k, 5])
         tau_c[2] = ref[k, 6]
         tau_c[3] = ref[k, 7]
         dof4.nonlinear_terms(p, tau_c, model_terms)

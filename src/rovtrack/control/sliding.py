@@ -36,7 +36,7 @@ import numpy as np
 
 from .._jit import law
 from .._shapes import vector
-from ..kinematics import sign, signed_sqrt, wrap
+from ..kinematics import sign, signed_sqrt, wrap, yaw_rotate_transpose
 from ..vehicle import dof4
 from ..vehicle.model import VehicleModel
 from . import observer, windup
@@ -106,8 +106,7 @@ def command(tag, p, z, eta, nu, ref, k, tau_c, scratch):
                 + p[P_K + i] * s_w
             )
     # v_c = J(psi)^-1 rate
-    z[Z_V_C] = c * rate[0] + s * rate[1]
-    z[Z_V_C + 1] = -s * rate[0] + c * rate[1]
+    z[Z_V_C], z[Z_V_C + 1] = yaw_rotate_transpose(c, s, rate[0], rate[1])
     z[Z_V_C + 2] = rate[2]
     z[Z_V_C + 3] = rate[3]
     n0 = scratch  # the rates are in z now

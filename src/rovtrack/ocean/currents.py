@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._jit import law, standard_normal
+from ..kinematics import rotate_transpose, yaw_rotate_transpose
 
 NONE_TAG, CONSTANT_TAG, GAUSS_MARKOV_TAG = 0, 1, 2
 C_KIND, C_MEAN, C_SIGMA, C_TIME = 0, 1, 4, 7
@@ -136,20 +137,18 @@ def body_current(n, att6, att4_c, att4_s, nu, now, following, frac, dt, nu_c, nu
         nu_c[i] = 0.0
         nu_c_dot[i] = 0.0
     if n == 6:
-        for i in range(3):  # R^T v: column i of R
-            nu_c[i] = att6[i] * vx + att6[3 + i] * vy + att6[6 + i] * vz
-            nu_c_dot[i] = att6[i] * ax + att6[3 + i] * ay + att6[6 + i] * az
+        nu_c[0], nu_c[1], nu_c[2] = rotate_transpose(att6, 0, vx, vy, vz)
+        nu_c_dot[0], nu_c_dot[1], nu_c_dot[2] = rotate_transpose(att6, 0, ax, ay, az)
         p, q, r = nu[3], nu[4], nu[5]
         c0, c1, c2 = nu_c[0], nu_c[1], nu_c[2]
         nu_c_dot[0] -= q * c2 - r * c1
         nu_c_dot[1] -= r * c0 - p * c2
         nu_c_dot[2] -= p * c1 - q * c0
     else:
-        c, s = att4_c, att4_s
-        nu_c[0] = c * vx + s * vy
-        nu_c[1] = -s * vx + c * vy
+        nu_c[0], nu_c[1] = yaw_rotate_transpose(att4_c, att4_s, vx, vy)
         nu_c[2] = vz
         r = nu[3]
-        nu_c_dot[0] = c * ax + s * ay + r * nu_c[1]
-        nu_c_dot[1] = -s * ax + c * ay - r * nu_c[0]
+        bx, by = yaw_rotate_transpose(att4_c, att4_s, ax, ay)
+        nu_c_dot[0] = bx + r * nu_c[1]
+        nu_c_dot[1] = by - r * nu_c[0]
         nu_c_dot[2] = az

@@ -19,7 +19,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from .._jit import law
-from ..kinematics import transpose_rotate
+from ..kinematics import rotate_transpose, yaw_rotate_transpose
 from ..vehicle import dof4, dof6
 
 #: Order of the 7 polynomial coefficients of one cable force component:
@@ -113,13 +113,10 @@ def inertial_to_body(n, att, f):
     ``R_zyx^T`` on forces and moments (``att`` of :func:`rovtrack.vehicle.dof6.attitude`).
     """
     if n == 4:
-        c, s = att[dof4.ATT_C], att[dof4.ATT_S]
-        f0, f1 = f[0], f[1]
-        f[0] = c * f0 + s * f1
-        f[1] = -s * f0 + c * f1
+        f[0], f[1] = yaw_rotate_transpose(att[dof4.ATT_C], att[dof4.ATT_S], f[0], f[1])
     else:
-        transpose_rotate(att, dof6.ATT_R, f, 0)
-        transpose_rotate(att, dof6.ATT_R, f, 3)
+        f[0], f[1], f[2] = rotate_transpose(att, dof6.ATT_R, f[0], f[1], f[2])
+        f[3], f[4], f[5] = rotate_transpose(att, dof6.ATT_R, f[3], f[4], f[5])
 
 
 # -- Python shells ------------------------------------------------------------------------------

@@ -6,9 +6,11 @@ rad/s); forces body frame (N, N, N, N m).
 A 4-DoF model packs into 16 floats (:func:`pack`): ``M`` diagonal, linear damping, quadratic
 damping, restoring vector. The same block is the controllers' nominal model ``M0, N0`` and the
 model ``tau_L`` is measured against, so :func:`nonlinear_terms` is the paper's ``N`` and ``N0``.
-As the simulated plant it carries 4 more floats (:func:`pack_plant`): the added masses
+As the simulated plant it carries 4 more floats
+(:meth:`~rovtrack.vehicle.model.VehicleModel.plant_block`): the added masses
 ``A = diag(-Xud, -Yvd, -Zwd, -Nrd)``, so that ``M_RB = M - A`` and ``M_A = A`` stay apart for a
-current (:func:`derivative_in_current`).
+current (:func:`relative_terms`, :func:`derivative_in_current`). Both plants' forces end in
+one assembly, :func:`damping_and_restoring`.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import math
 import numpy as np
 
 from .._jit import law
+from ..kinematics import yaw_rotate
 
 TAG = 0
 DOF = 4
@@ -38,9 +41,15 @@ def pack(model) -> np.ndarray:
     )
 
 
-def pack_plant(model) -> np.ndarray:
-    """The simulated plant's 20-float block: :func:`pack` then the added masses."""
-    return np.concatenate([pack(model), model.added_mass])
+@law(inline="ir")
+def damping_and_restoring(p, nu_r, out):
+    """``out += D(nu_r) nu_r + g``: ``out[i] = (out[i] - (D_lin + D_quad |nu_r|) nu_r) + g``.
+
+    ``out`` holds the Coriolis forces; the one assembly of both plants' forces.
+    """
+    for i in range(4):
+        x = nu_r[i]
+        out[i] = (out[i] + -(p[LINEAR + i] + p[QUADRATIC + i] * abs(x)) * x) + p[RESTORING + i]
 
 
 @law(inline="llvm")
@@ -48,18 +57,40 @@ def nonlinear_terms(p, nu, out):
     """``N(nu) = C(nu) nu + D(nu) nu + g`` into ``out`` (docs/spec.md §2; Table 1).
 
     ``C(nu) nu = [-m22 v r, m11 u r, 0, (m22 - m11) u v]``,
-    ``D(nu) nu = -(D_lin + D_quad |nu|) nu``, ``g`` the restoring block.
+    ``D(nu) nu = -(D_lin + D_quad |nu|) nu``, ``g`` the restoring block. This is
+    :func:`relative_terms` in still water (``nu_r = nu``: ``C_RB(nu) nu + C_A(nu) nu = C(nu) nu``
+    with ``M = M_RB + M_A``), written with ``M`` whole: fewer operations, and the paper's
+    nominal ``N0`` needs no added masses.
     """
     m11 = p[MASS]
     m22 = p[MASS + 1]
     u, v, r = nu[0], nu[1], nu[3]
-    c0 = -m22 * v * r
-    c1 = m11 * u * r
-    c3 = (m22 - m11) * u * v
-    out[0] = (c0 + -(p[LINEAR] + p[QUADRATIC] * abs(nu[0])) * nu[0]) + p[RESTORING]
-    out[1] = (c1 + -(p[LINEAR + 1] + p[QUADRATIC + 1] * abs(nu[1])) * nu[1]) + p[RESTORING + 1]
-    out[2] = (0.0 + -(p[LINEAR + 2] + p[QUADRATIC + 2] * abs(nu[2])) * nu[2]) + p[RESTORING + 2]
-    out[3] = (c3 + -(p[LINEAR + 3] + p[QUADRATIC + 3] * abs(nu[3])) * nu[3]) + p[RESTORING + 3]
+    out[0] = -m22 * v * r
+    out[1] = m11 * u * r
+    out[2] = 0.0
+    out[3] = (m22 - m11) * u * v
+    damping_and_restoring(p, nu, out)
+
+
+@law(inline="llvm")
+def relative_terms(p, nu, nu_r, out):
+    """``C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + g`` into ``out`` (Fossen 2021 §10.3).
+
+    ``nu`` over ground, ``nu_r = nu - nu_c`` relative to the water (body frame, m/s, rad/s);
+    ``M_RB = diag(m, m, m, Iz)`` (``M - A``) and ``M_A = A`` (the plant block's ``ADDED``):
+    ``C_RB(nu) nu = [-m v r, m u r, 0, 0]``,
+    ``C_A(nu_r) nu_r = [-A22 v_r r, A11 u_r r, 0, (A22 - A11) u_r v_r]`` (``r_r = r``: the
+    current is irrotational). Equal to :func:`nonlinear_terms` when ``nu_r = nu``.
+    """
+    a11, a22 = p[ADDED], p[ADDED + 1]
+    rb11, rb22 = p[MASS] - a11, p[MASS + 1] - a22
+    u, v, r = nu[0], nu[1], nu[3]
+    ur, vr = nu_r[0], nu_r[1]
+    out[0] = -rb22 * v * r - a22 * vr * r
+    out[1] = rb11 * u * r + a11 * ur * r
+    out[2] = 0.0
+    out[3] = (a22 - a11) * ur * vr
+    damping_and_restoring(p, nu_r, out)
 
 
 @law(inline="ir")
@@ -72,9 +103,7 @@ def attitude(eta, att):
 @law(inline="ir")
 def pose_rate(att, nu, eta_dot, s):
     """``eta_dot = J(psi) nu`` into row ``s`` of ``eta_dot`` (``att``: cos, sin psi)."""
-    c, sn = att[ATT_C], att[ATT_S]
-    eta_dot[s, 0] = c * nu[0] - sn * nu[1]
-    eta_dot[s, 1] = sn * nu[0] + c * nu[1]
+    eta_dot[s, 0], eta_dot[s, 1] = yaw_rotate(att[ATT_C], att[ATT_S], nu[0], nu[1])
     eta_dot[s, 2] = nu[2]
     eta_dot[s, 3] = nu[3]
 
@@ -99,24 +128,14 @@ def derivative_in_current(
     """(2) in a current (Fossen 2021 §10.3), ``nu_r = nu - nu_c``:
 
     ``M nu_dot = tau_T + tau_d - C_RB(nu) nu - C_A(nu_r) nu_r - D(nu_r) nu_r - g + M_A nu_c_dot``
-    with ``M_RB = diag(m, m, m, Iz)`` (``M - A``) and ``M_A = A`` (the block's ``ADDED``):
-    ``C_RB(nu) nu = [-m v r, m u r, 0, 0]``,
-    ``C_A(nu_r) nu_r = [-A22 v_r r, A11 u_r r, 0, (A22 - A11) u_r v_r]``. ``eta_dot = J(psi) nu``
-    (``nu`` is over ground). ``nu_c``, ``nu_c_dot`` from
-    :func:`rovtrack.ocean.currents.body_current`.
+    (:func:`relative_terms`); ``eta_dot = J(psi) nu`` (``nu`` is over ground). ``nu_c``,
+    ``nu_c_dot`` from :func:`rovtrack.ocean.currents.body_current`; ``scratch`` holds at least
+    8 floats (the second half keeps ``nu_r``).
     """
     pose_rate(att, nu, eta_dot, s)
-    a11, a22 = p[ADDED], p[ADDED + 1]
-    rb11, rb22 = p[MASS] - a11, p[MASS + 1] - a22
-    u, v, r = nu[0], nu[1], nu[3]
-    ur, vr = u - nu_c[0], v - nu_c[1]
-    scratch[0] = -rb22 * v * r - a22 * vr * r
-    scratch[1] = rb11 * u * r + a11 * ur * r
-    scratch[2] = 0.0
-    scratch[3] = (a22 - a11) * ur * vr
     for i in range(4):
-        rel = nu[i] - nu_c[i]
-        scratch[i] += -(p[LINEAR + i] + p[QUADRATIC + i] * abs(rel)) * rel + p[RESTORING + i]
+        scratch[4 + i] = nu[i] - nu_c[i]
+    relative_terms(p, nu, scratch[4:8], scratch)
     for i in range(4):
         force = (thrust[i] + tau_d[i]) - scratch[i] + p[ADDED + i] * nu_c_dot[i]
         nu_dot[s, i] = force / p[MASS + i]

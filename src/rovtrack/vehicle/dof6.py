@@ -9,8 +9,9 @@ Frames: ``eta = [x, y, z, phi, theta, psi]`` inertial NED (m, rad; ZYX Euler ang
 
 Packed model (:func:`pack`, 128 floats): ``M_RB``, ``M_A`` and ``M^-1`` row-major (36 each),
 linear and quadratic damping derivatives (6 each, negative), ``W``, ``B`` (N), ``r_g``, ``r_b``
-(m). ``C_RB`` and ``C_A`` are kept apart (each from its own mass matrix) so that a current can
-later enter ``C_A`` and ``D`` through the relative velocity.
+(m). ``C_RB`` and ``C_A`` are kept apart (each from its own mass matrix) so that a current
+enters ``C_A`` and ``D`` through the relative velocity (:func:`nonlinear_terms`, the one
+assembly of the forces in still water and in a current).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import math
 import numpy as np
 
 from .._jit import law
-from ..kinematics import euler_rates, rotation_zyx
+from ..kinematics import euler_rates, rotate, rotation_zyx
 
 TAG = 1
 DOF = 6
@@ -105,12 +106,17 @@ def restoring(p, att, out):
 
 
 @law(inline="ir")
-def nonlinear_terms(p, att, nu, out):
-    """``C_RB(nu) nu + C_A(nu) nu + D(nu) nu + g(eta)`` into ``out`` (6,)."""
+def nonlinear_terms(p, att, nu, nu_r, out):
+    """``C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta)`` into ``out`` (6,).
+
+    ``nu`` over ground, ``nu_r = nu - nu_c`` relative to the water (Fossen 2021 §10.3); in
+    still water both are ``nu``. The one assembly of the plant's forces.
+    """
     for i in range(6):
-        out[i] = -(p[LINEAR + i] + p[QUADRATIC + i] * abs(nu[i])) * nu[i]
+        x = nu_r[i]
+        out[i] = -(p[LINEAR + i] + p[QUADRATIC + i] * abs(x)) * x
     coriolis_times_nu(p, M_RB, nu, out)
-    coriolis_times_nu(p, M_A, nu, out)
+    coriolis_times_nu(p, M_A, nu_r, out)
     restoring(p, att, out)
 
 
@@ -129,10 +135,18 @@ def attitude(eta, att):
 @law(inline="ir")
 def pose_rate(att, nu, eta_dot, s):
     """``eta_dot = J(eta) nu = [R_zyx v; T_zyx omega]`` into row ``s`` of ``eta_dot``."""
-    for i in range(3):
-        o = ATT_R + 3 * i
-        eta_dot[s, i] = att[o] * nu[0] + att[o + 1] * nu[1] + att[o + 2] * nu[2]
+    eta_dot[s, 0], eta_dot[s, 1], eta_dot[s, 2] = rotate(att, ATT_R, nu[0], nu[1], nu[2])
     euler_rates(att[ATT_CPHI], att[ATT_SPHI], att[ATT_CTHETA], att[ATT_STHETA], nu, eta_dot, s)
+
+
+@law(inline="ir")
+def accelerate(p, force, nu_dot, s):
+    """``nu_dot[s] = M^-1 force`` (``M^-1`` row-major in the block)."""
+    for i in range(6):
+        a = 0.0
+        for j in range(6):
+            a += p[M_INV + 6 * i + j] * force[j]
+        nu_dot[s, i] = a
 
 
 @law(inline="llvm")
@@ -143,14 +157,10 @@ def derivative(p, eta, nu, att, thrust, tau_d, scratch, eta_dot, nu_dot, s):
     derivatives go into row ``s`` of ``eta_dot`` and ``nu_dot`` (the RK4 stage's slopes).
     """
     pose_rate(att, nu, eta_dot, s)
-    nonlinear_terms(p, att, nu, scratch)
+    nonlinear_terms(p, att, nu, nu, scratch)
     for i in range(6):
         scratch[i] = (thrust[i] + tau_d[i]) - scratch[i]
-    for i in range(6):
-        a = 0.0
-        for j in range(6):
-            a += p[M_INV + 6 * i + j] * scratch[j]
-        nu_dot[s, i] = a
+    accelerate(p, scratch, nu_dot, s)
 
 
 @law(inline="llvm")
@@ -161,26 +171,18 @@ def derivative_in_current(
 
     ``M nu_dot = tau_T + tau_d - C_RB(nu) nu - C_A(nu_r) nu_r - D(nu_r) nu_r - g(eta)
     + M_A nu_c_dot``; ``eta_dot = J(eta) nu`` (``nu`` is over ground). ``scratch`` holds at
-    least 12 floats (the second half keeps ``nu_r``).
+    least 12 floats (the second half keeps ``nu_r``, then the force).
     """
     pose_rate(att, nu, eta_dot, s)
     for i in range(6):
-        rel = nu[i] - nu_c[i]
-        scratch[6 + i] = rel
-        scratch[i] = -(p[LINEAR + i] + p[QUADRATIC + i] * abs(rel)) * rel
-    coriolis_times_nu(p, M_RB, nu, scratch)
-    coriolis_times_nu(p, M_A, scratch[6:12], scratch)
-    restoring(p, att, scratch)
+        scratch[6 + i] = nu[i] - nu_c[i]
+    nonlinear_terms(p, att, nu, scratch[6:12], scratch)
     for i in range(6):
         a = 0.0
         for j in range(6):
             a += p[M_A + 6 * i + j] * nu_c_dot[j]
         scratch[6 + i] = (thrust[i] + tau_d[i]) - scratch[i] + a
-    for i in range(6):
-        a = 0.0
-        for j in range(6):
-            a += p[M_INV + 6 * i + j] * scratch[6 + j]
-        nu_dot[s, i] = a
+    accelerate(p, scratch[6:12], nu_dot, s)
 
 
 @law(inline="ir")

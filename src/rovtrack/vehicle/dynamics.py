@@ -46,7 +46,7 @@ def nonlinear_terms(model, nu: np.ndarray, eta: np.ndarray | None = None) -> np.
     if model.dof == 4:
         dof4.nonlinear_terms(model.pack(), nu, out)
     else:
-        dof6.nonlinear_terms(model.pack(), _attitude(model, eta), nu, out)
+        dof6.nonlinear_terms(model.pack(), _attitude(model, eta), nu, nu, out)
     return out
 
 

@@ -69,13 +69,10 @@ class VehicleModel:
         return dof4.pack(self)
 
     def plant_block(self) -> np.ndarray:
-        """The model as the simulated plant's block (:func:`.dof4.pack_plant`, 20 floats)."""
+        """The simulated plant's 20-float block: :func:`.dof4.pack`, then the added masses
+        (zeros when not known)."""
         added = self.added_mass if self.added_mass is not None else np.zeros(4)
         return np.concatenate([dof4.pack(self), added])
-
-    def as_array(self) -> np.ndarray:
-        """Alias of :meth:`pack` (rovtrack 0.1's name)."""
-        return self.pack()
 
     @property
     def mass_matrix(self) -> np.ndarray:
