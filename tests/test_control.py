@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from oracle import Plant4, wrapped, yaw_matrix
 from rovtrack.control import (
     CONTROLLERS,
     Controller,
@@ -15,7 +16,7 @@ from rovtrack.control import (
     build_controller,
     check_controller,
 )
-from rovtrack.kinematics import pose_error, wrap_angle
+from rovtrack.kinematics import wrap
 
 #: The feedback controllers; "open-loop" ignores its inputs by design (tested below).
 FEEDBACK = sorted(set(CONTROLLERS) - {"open-loop"})
@@ -85,12 +86,6 @@ def test_the_check_rejects_a_broken_controller(model):
         check_controller(object())
 
 
-def J(psi):
-    """(1): body velocities to inertial rates."""
-    c, s = np.cos(psi), np.sin(psi)
-    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
-
-
 def outer_loop_only(model, kind, eta_e0, t_end, dt=1e-4):
     """Integrate the controller's outer loop with v_e = 0 (nu = v_c exactly) at a constant
     reference: its ``v_c`` and ``S_w``, its ``∫eta_e`` (forward Euler in ``update``).
@@ -109,7 +104,7 @@ def outer_loop_only(model, kind, eta_e0, t_end, dt=1e-4):
         times.append(k * dt)
         surfaces.append(signals["S_w"])
         nu = signals["v_c"]
-        eta = eta + dt * (J(eta[3]) @ nu)
+        eta = eta + dt * (yaw_matrix(eta[3]) @ nu)
         ctrl.update(nu, tau, dt)
     return np.array(times), np.array(surfaces)
 
@@ -171,9 +166,10 @@ def test_ndo_stdsmc_subtracts_the_estimate_from_the_stdsmc_law(model):
 
 
 def test_yaw_error_is_wrapped(model):
-    e = pose_error(np.array([0, 0, 0, math.pi - 0.1]), np.array([0, 0, 0, -math.pi + 0.1]))
-    assert e[3] == pytest.approx(-0.2)
-    assert wrap_angle(math.pi) == pytest.approx(-math.pi)  # [-pi, pi)
+    assert wrap((math.pi - 0.1) - (-math.pi + 0.1)) == pytest.approx(-0.2)
+    assert wrap(math.pi) == pytest.approx(-math.pi)  # [-pi, pi)
+    for a in (-7.0, -math.pi, 0.3, math.pi, 12.5):
+        assert wrap(a) == pytest.approx(wrapped(a), abs=1e-15)
     ctrl = build_controller("stdsmc", model, 0.01)
     eta = np.array([0.0, 0.0, 5.0, -math.pi + 0.1])
     ctrl.command(0.0, eta, np.zeros(4), np.array([0.0, 0.0, 5.0, math.pi - 0.1]), np.zeros(4))
@@ -188,11 +184,7 @@ class SpecController:
         self.kind, self.model, self.g, self.ts = kind, model, gains, sample_time
 
     def n0(self, nu):
-        m = self.model.mass
-        u, v, r = nu[0], nu[1], nu[3]
-        coriolis = np.array([-m[1] * v * r, m[0] * u * r, 0.0, (m[1] - m[0]) * u * v])
-        damping = -(self.model.linear_damping + self.model.quadratic_damping * np.abs(nu)) * nu
-        return coriolis + damping + self.model.restoring
+        return Plant4.from_model(self.model).forces(nu)
 
     def reset(self, nu0):
         self.int_eta, self.int_ve, self.int_sign = np.zeros(4), np.zeros(4), np.zeros(4)
@@ -202,14 +194,14 @@ class SpecController:
     def command(self, eta, nu, eta_d, eta_d_dot):
         g, m = self.g, self.model.mass
         e = eta_d - eta
-        e[3] = (e[3] + np.pi) % (2 * np.pi) - np.pi
+        e[3] = wrapped(e[3])
         s_w = e + g.gamma1 * self.int_eta
         if self.kind == "dsmc":
             rate = eta_d_dot + g.gamma1 * e + g.rho1 * s_w
         else:
             rate = eta_d_dot + g.gamma1 * e + g.rho1 * np.sqrt(np.abs(s_w)) * np.sign(s_w)
             rate = rate + g.k * s_w
-        v_c = J(eta[3]).T @ rate
+        v_c = yaw_matrix(eta[3]).T @ rate
         v_c_dot = np.zeros(4) if self.v_c_prev is None else (v_c - self.v_c_prev) / self.ts
         v_e = v_c - nu
         s_n = v_e + g.gamma2 * self.int_ve
@@ -265,5 +257,5 @@ def test_laws_are_the_spec_equations(model, kind):
         for got, expected in ((ctrl.int_eta_e, spec.int_eta), (ctrl.int_v_e, spec.int_ve),
                               (ctrl.int_sign_s_n, spec.int_sign)):  # fmt: skip
             np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-13)
-        eta = eta + 0.01 * (J(eta[3]) @ nu) + rng.normal(0.0, 0.01, 4)
+        eta = eta + 0.01 * (yaw_matrix(eta[3]) @ nu) + rng.normal(0.0, 0.01, 4)
         nu = nu + rng.normal(0.0, 0.02, 4)

@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from oracle import R_zyx
 from rovtrack.ocean.disturbance import CableTMS, Constant, Sinusoid, SumOfDisturbances
 
 position = st.tuples(
@@ -53,19 +54,6 @@ def test_sinusoid_and_sum():
 
 
 # -- 6 DoF (docs/spec.md §8): 6-vectors, inertial forces rotated by R_zyx^T -------------------
-def R_zyx(phi, theta, psi):
-    """Body to NED (Fossen 2021 (2.18)), written out."""
-    cf, sf, ct, st_, cp, sp = (np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta),
-                               np.cos(psi), np.sin(psi))  # fmt: skip
-    return np.array(
-        [
-            [cp * ct, -sp * cf + cp * st_ * sf, sp * sf + cp * cf * st_],
-            [sp * ct, cp * cf + sf * st_ * sp, -cp * sf + st_ * sp * cf],
-            [-st_, ct * sf, ct * cf],
-        ]
-    )
-
-
 attitude = st.tuples(
     st.floats(-30, 30), st.floats(-30, 30), st.floats(0, 30), st.floats(-1.0, 1.0),
     st.floats(-1.2, 1.2), st.floats(-7, 7),

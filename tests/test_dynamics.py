@@ -1,5 +1,5 @@
 """Physics of the 4-DoF model (2) tested against its properties, and the engines' RK4 against
-an independent numpy RK4 of docs/spec.md §2 written out in this file."""
+an independent numpy RK4 of docs/spec.md §2 (``tests/oracle.py``)."""
 
 from __future__ import annotations
 
@@ -8,10 +8,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from oracle import rk4_step
+from oracle import Plant4, R_zyx, yaw_matrix
 from rovtrack.actuators.thrusters import PseudoInverseClipAllocator, ThrusterConfig
 from rovtrack.control.openloop import OpenLoop
-from rovtrack.kinematics import kinematic_matrix
+from rovtrack.kinematics import (
+    kinematic_matrix,
+    rotate,
+    rotate_transpose,
+    rotation_zyx,
+    yaw_rotate,
+    yaw_rotate_transpose,
+)
 from rovtrack.ocean.disturbance import CableTMS, Constant, Sinusoid, SumOfDisturbances
 from rovtrack.reference import Waypoints
 from rovtrack.sim import ClosedLoop
@@ -36,36 +43,7 @@ velocity = st.lists(st.floats(-3.0, 3.0, allow_nan=False), min_size=4, max_size=
 velocity6 = st.lists(st.floats(-3.0, 3.0, allow_nan=False), min_size=6, max_size=6).map(np.array)
 
 
-# -- the oracle: docs/spec.md §2 and §5 step 6, written plainly -------------------------------
-def spec_derivative(p, eta, nu, tau):
-    """(2) for the parameters ``p`` (a VehicleParams) under the total body force ``tau``."""
-    m11, m22, m33, m44 = p.m - p.Xud, p.m - p.Yvd, p.m - p.Zwd, p.Iz - p.Nrd
-    u, v, w, r = nu
-    c, s = np.cos(eta[3]), np.sin(eta[3])
-    eta_dot = np.array([c * u - s * v, s * u + c * v, w, r])
-    coriolis = np.array([-m22 * v * r, m11 * u * r, 0.0, (m22 - m11) * u * v])
-    damping = -np.array(
-        [
-            (p.Xu + p.Xuu * abs(u)) * u,
-            (p.Yv + p.Yvv * abs(v)) * v,
-            (p.Zw + p.Zww * abs(w)) * w,
-            (p.Nr + p.Nrr * abs(r)) * r,
-        ]
-    )
-    restoring = np.array([0.0, 0.0, p.W_minus_B, 0.0])  # paper mode's sign
-    nu_dot = (tau - coriolis - damping - restoring) / np.array([m11, m22, m33, m44])
-    return eta_dot, nu_dot
-
-
-def spec_rk4(p, t, eta, nu, thrust, disturbance, dt):
-    """Classic RK4 over [t, t + dt], thrust held, the disturbance evaluated at every stage."""
-
-    def f(time, e, n):
-        return spec_derivative(p, e, n, thrust + disturbance(time, e, n))
-
-    return rk4_step(f, t, eta, nu, dt)
-
-
+# -- the oracle: docs/spec.md §2 (tests/oracle.py) and the cable of §3.1, written plainly ------
 def spec_cable(eta):
     """docs/spec.md §3.1's cable force, inertial f_X, f_Y rotated into the body."""
     X, Y, Z, psi = eta
@@ -98,9 +76,27 @@ def open_loop_run(haima, params, tau, disturbance, eta0, nu0, dt, steps, engine=
 @given(angles)
 def test_rotation_is_orthonormal_with_unit_determinant(psi):
     J = rotation(psi)
+    np.testing.assert_allclose(J, yaw_matrix(psi), rtol=0, atol=1e-15)
     np.testing.assert_allclose(J @ J.T, np.eye(4), atol=1e-14)
     np.testing.assert_allclose(rotation_inverse(psi) @ J, np.eye(4), atol=1e-14)
     assert np.isclose(np.linalg.det(J), 1.0)
+
+
+@settings(deadline=None)  # the first call compiles the laws
+@given(angles, angles, st.floats(-1.5, 1.5))
+def test_the_rotation_laws_are_the_matrices(psi, phi, theta):
+    c, s = np.cos(psi), np.sin(psi)
+    J = yaw_matrix(psi)[:2, :2]
+    x = np.array([0.7, -1.3])
+    np.testing.assert_allclose(yaw_rotate(c, s, *x), J @ x, rtol=1e-14, atol=1e-15)
+    np.testing.assert_allclose(yaw_rotate_transpose(c, s, *x), J.T @ x, rtol=1e-14, atol=1e-15)
+    R = np.empty(12)
+    trig = [f(a) for a in (phi, theta, psi) for f in (np.cos, np.sin)]
+    rotation_zyx(*trig, R, 3)
+    v = np.array([0.4, -2.0, 1.1])
+    want = R_zyx(phi, theta, psi)
+    np.testing.assert_allclose(rotate(R, 3, *v), want @ v, rtol=1e-13, atol=1e-14)
+    np.testing.assert_allclose(rotate_transpose(R, 3, *v), want.T @ v, rtol=1e-13, atol=1e-14)
 
 
 def test_surge_moves_along_the_heading():
@@ -128,7 +124,7 @@ def test_state_derivative_is_the_spec_equations(haima, model, nu, psi):
     eta = np.array([1.0, -2.0, 7.0, psi])
     tau = np.array([1200.0, -800.0, 300.0, 150.0])
     eta_dot, nu_dot = state_derivative(model, eta, nu, tau)
-    want_eta_dot, want_nu_dot = spec_derivative(haima.params, eta, nu, tau)
+    want_eta_dot, want_nu_dot = Plant4.from_params(haima.params).derivative(eta, nu, tau)
     np.testing.assert_allclose(eta_dot, want_eta_dot, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(nu_dot, want_nu_dot, rtol=1e-12, atol=1e-12)
 
@@ -186,9 +182,10 @@ def test_engine_integrates_as_an_independent_rk4(haima, engine):
     np.testing.assert_array_equal(result.tau_T, np.broadcast_to(thrust, result.tau_T.shape))
     np.testing.assert_allclose(thrust, tau, rtol=1e-12, atol=1e-9)
     eta, nu = eta0.copy(), nu0.copy()
+    oracle = Plant4.from_params(params)
     want_eta, want_nu, want_d = [eta], [nu], [oracle_disturbance(0.0, eta, nu)]
     for k in range(steps - 1):
-        eta, nu = spec_rk4(params, k * dt, eta, nu, thrust, oracle_disturbance, dt)
+        eta, nu = oracle.rk4(k * dt, eta, nu, thrust, oracle_disturbance, dt)
         want_eta.append(eta)
         want_nu.append(nu)
         want_d.append(oracle_disturbance((k + 1) * dt, eta, nu))

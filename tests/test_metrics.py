@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rovtrack.metrics import compute_metrics, total_variation, tracking_rmse
+from rovtrack.metrics import compute_metrics, total_variation
 from rovtrack.sim.result import SimResult
 
 
@@ -37,7 +37,6 @@ def test_total_variation_equals_numpy():
 
 def test_rmse_mean_saturation_effort():
     e = np.array([[1.0, -1, 0, 2], [-1.0, -1, 0, 2], [1.0, -1, 0, -2], [-1.0, -1, 0, 2]])
-    np.testing.assert_allclose(tracking_rmse(e), [1, 1, 0, 2])
     sat = np.array([[True, False], [False, False], [True, False], [True, True]])
     u = np.array([[1.0, -2.0], [3.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
     m = compute_metrics(result_of(e, u, sat, dt=0.5))

@@ -1,6 +1,6 @@
 """The nonlinear disturbance observer (10): convergence at rate K (13), boundedness (17).
 
-The plant is integrated by a plain numpy RK4 of docs/spec.md §2 written in this file (the
+The plant is integrated by a plain numpy RK4 of docs/spec.md §2 (``tests/oracle.py``; the
 observer is the library's); the NDO-STDSMC carries the same observer inside its state.
 """
 
@@ -9,27 +9,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from oracle import rk4_step
+from oracle import Plant4
 from rovtrack.control import NonlinearDisturbanceObserver, build_controller
 from rovtrack.vehicle import acceleration, nonlinear_terms
-
-
-def plant_derivative(model, eta, nu, tau):
-    """(2) on the model's vectors: eta_dot = J(psi) nu, M nu_dot = tau - C nu - D nu - g."""
-    m = model.mass
-    u, v, w, r = nu
-    c, s = np.cos(eta[3]), np.sin(eta[3])
-    eta_dot = np.array([c * u - s * v, s * u + c * v, w, r])
-    coriolis = np.array([-m[1] * v * r, m[0] * u * r, 0.0, (m[1] - m[0]) * u * v])
-    damping = -(model.linear_damping + model.quadratic_damping * np.abs(nu)) * nu
-    return eta_dot, (tau - coriolis - damping - model.restoring) / m
-
-
-def rk4(model, t, eta, nu, thrust, disturbance, dt):
-    def f(time, e, n):
-        return plant_derivative(model, e, n, thrust + disturbance(time, e, n))
-
-    return rk4_step(f, t, eta, nu, dt)
 
 
 def observe(model, disturbance, gain, t_end, dt=0.001):
@@ -38,6 +20,7 @@ def observe(model, disturbance, gain, t_end, dt=0.001):
     observer = NonlinearDisturbanceObserver(model, gain)
     eta, nu = np.array([0.0, 0.0, 10.0, 0.0]), np.array([0.3, 0.0, 0.0, 0.0])
     observer.reset(nu)
+    plant = Plant4.from_model(model)
     times, truth, estimate = [], [], []
     for k in range(round(t_end / dt)):
         t = k * dt
@@ -47,14 +30,14 @@ def observe(model, disturbance, gain, t_end, dt=0.001):
         truth.append(tau_L)
         estimate.append(observer.estimate(nu))
         observer.step(nu, thrust, dt)
-        eta, nu = rk4(model, t, eta, nu, thrust, disturbance, dt)
+        eta, nu = plant.rk4(t, eta, nu, thrust, disturbance, dt)
     return np.array(times), np.array(truth), np.array(estimate)
 
 
-def test_the_plant_of_this_file_is_the_librarys(model):
+def test_the_oracles_plant_is_the_librarys(model):
     nu = np.array([0.4, -0.3, 0.2, 0.1])
     tau = np.array([1200.0, -800.0, 300.0, 150.0])
-    _, nu_dot = plant_derivative(model, np.zeros(4), nu, tau)
+    _, nu_dot = Plant4.from_model(model).derivative(np.zeros(4), nu, tau)
     np.testing.assert_allclose(nu_dot, acceleration(model, nu, tau), rtol=1e-12, atol=1e-15)
 
 

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from oracle import Plant4, R_zyx
 from rovtrack.actuators.thrusters import ThrusterConfig
 from rovtrack.errors import ScenarioError
 from rovtrack.scenario import load_scenario
@@ -69,43 +70,12 @@ def scenario(
 
 # -- currents -----------------------------------------------------------------------------------
 def _oracle_4dof(p, current_ned, t_end, eta0):
-    """Fossen's 4-DoF model in a constant irrotational current, written with matrices."""
-    m, Iz = p.m, p.Iz
-    A = np.diag([-p.Xud, -p.Yvd, -p.Zwd, -p.Nrd])
-    M = np.diag([m, m, m, Iz]) + A
-    Dl = -np.array([p.Xu, p.Yv, p.Zw, p.Nr])
-    Dq = -np.array([p.Xuu, p.Yvv, p.Zww, p.Nrr])
-    g = np.array([0.0, 0.0, p.W_minus_B, 0.0])  # paper mode's restoring (docs/spec.md §2)
+    """Fossen's 4-DoF model in a constant irrotational current (tests/oracle.py), by solve_ivp."""
+    plant = Plant4.from_params(p)
 
     def rhs(_, s):
-        psi, nu = s[3], s[4:]
-        c, sn = np.cos(psi), np.sin(psi)
-        R = np.array([[c, -sn], [sn, c]])
-        vc_body = np.r_[R.T @ current_ned[:2], current_ned[2], 0.0]
-        r = nu[3]
-        # d/dt (R^T v_c) = -S(omega) R^T v_c for a constant current
-        vc_dot = np.array([r * vc_body[1], -r * vc_body[0], 0.0, 0.0])
-        nr = nu - vc_body
-        C_rb = np.array(
-            [
-                [0, 0, 0, -m * nu[1]],
-                [0, 0, 0, m * nu[0]],
-                [0, 0, 0, 0],
-                [m * nu[1], -m * nu[0], 0, 0],
-            ]
-        )
-        a11, a22 = A[0, 0], A[1, 1]
-        C_a = np.array(
-            [
-                [0, 0, 0, -a22 * nr[1]],
-                [0, 0, 0, a11 * nr[0]],
-                [0, 0, 0, 0],
-                [a22 * nr[1], -a11 * nr[0], 0, 0],
-            ]
-        )
-        force = -C_rb @ nu - C_a @ nr - (Dl + Dq * np.abs(nr)) * nr - g + A @ vc_dot
-        eta_dot = np.r_[R @ nu[:2], nu[2], nu[3]]
-        return np.r_[eta_dot, np.linalg.solve(M, force)]
+        eta_dot, nu_dot = plant.derivative(s[:4], s[4:], np.zeros(4), current_ned, np.zeros(3))
+        return np.r_[eta_dot, nu_dot]
 
     sol = solve_ivp(rhs, (0, t_end), np.r_[eta0, np.zeros(4)], rtol=1e-11, atol=1e-11)
     return sol.y[:, -1]
@@ -145,18 +115,9 @@ def test_a_vehicle_without_thrust_ends_up_moving_with_the_current(write_scenario
 def _ned_velocity(eta, nu):
     """Horizontal NED velocity of body velocity ``nu`` at pose ``eta`` (Fossen 2021 (2.18))."""
     if eta.size == 4:
-        phi = theta = 0.0
-        psi = eta[3]
+        v = R_zyx(0.0, 0.0, eta[3]) @ np.r_[nu[:2], 0.0]
     else:
-        phi, theta, psi = eta[3:6]
-    cf, sf, ct, st, cp, sp = (f(a) for a in (phi, theta, psi) for f in (np.cos, np.sin))
-    R = np.array(
-        [
-            [cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
-            [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
-        ]
-    )
-    v = R @ nu[:3] if eta.size == 6 else R[:, :2] @ nu[:2]
+        v = R_zyx(*eta[3:6]) @ nu[:3]
     return v[0], v[1]
 
 

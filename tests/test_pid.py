@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from oracle import Plant4, wrapped, yaw_matrix
 from rovtrack.control import CONTROLLERS, check_controller
 from rovtrack.control.pid import DEFAULT_BANDWIDTH, PID, default_gains
 from rovtrack.errors import ScenarioError
@@ -75,6 +76,41 @@ def test_without_integral_a_pd_keeps_an_offset(write_scenario):
     """The same hold as a PD (ki = 0): the constant force leaves a steady offset."""
     result = simulate_compiled(hold(write_scenario, "pid", extra="ki = 0.0").build())
     assert np.abs(result.error[-1, :3]).max() > 0.05
+
+
+def spec_pid(kind, model, gains, integral, eta, nu, eta_d, eta_d_dot):
+    """The module docstring's laws in numpy (tests/oracle.py's N0 and J(psi))."""
+    plant = Plant4.from_model(model)
+    J = yaw_matrix(eta[3])
+    e = eta_d - eta
+    e[3] = wrapped(e[3])
+    pid = gains["kp"] * e + gains["ki"] * integral + gains["kd"] * (eta_d_dot - J @ nu)
+    if kind == "fl-pid":
+        return plant.forces(nu) + model.mass * (J.T @ pid), e
+    return J.T @ pid + plant.forces(J.T @ eta_d_dot), e  # the feed-forward N0(J^T eta_d_dot)
+
+
+@pytest.mark.parametrize("kind", ["pid", "fl-pid"])
+def test_pid_laws_equal_the_docstrings_equations(kind, model):
+    """Commands and integrals over a few steps at headings where J(psi) mixes x and y, with
+    a moving reference (the feed-forward ``N0(J^T eta_d_dot)`` is exercised)."""
+    rng = np.random.default_rng(7)
+    ctrl = CONTROLLERS[kind](model, 0.01, anti_windup="none")
+    eta = np.array([1.0, -2.0, 8.0, 2.5])
+    nu = np.array([0.4, -0.3, 0.1, 0.05])
+    ctrl.reset(eta, nu)
+    integral, dt = np.zeros(4), 0.01
+    for k in range(5):
+        eta_d = eta + rng.normal(0.0, 0.5, 4)
+        eta_d_dot = np.array([0.8, -0.6, 0.2, 0.1]) * (1 + k)
+        tau = ctrl.command(k * dt, eta.copy(), nu.copy(), eta_d, eta_d_dot)
+        want, e = spec_pid(kind, model, ctrl.gains, integral, eta, nu, eta_d, eta_d_dot)
+        np.testing.assert_allclose(tau, want, rtol=1e-12, atol=1e-9)
+        ctrl.update(nu, tau, dt)
+        integral = integral + dt * e
+        np.testing.assert_allclose(ctrl.integral, integral, rtol=1e-12, atol=1e-15)
+        eta = eta + dt * (yaw_matrix(eta[3]) @ nu) + rng.normal(0.0, 0.2, 4)
+        nu = nu + rng.normal(0.0, 0.1, 4)
 
 
 @pytest.mark.parametrize("kind", KINDS)

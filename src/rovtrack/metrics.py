@@ -128,11 +128,6 @@ def compute_metrics(result) -> dict[str, Any]:
     return finish(acc, n, m, result.steps, result.dt, has_estimate)
 
 
-def tracking_rmse(error: np.ndarray) -> np.ndarray:
-    """``sqrt((1/n) Σ e_k^2)`` per axis of an ``(n, axes)`` array (for figures and tables)."""
-    return np.sqrt(np.mean(np.asarray(error) ** 2, axis=0))
-
-
 def total_variation(u: np.ndarray) -> np.ndarray:
     """Chattering ``TV_j = Σ_k |u_j[k+1] - u_j[k]|`` (N) of thrusts ``u`` (steps, m), by the
     accumulator law (for figures of a time window)."""

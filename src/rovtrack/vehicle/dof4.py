@@ -6,8 +6,7 @@ rad/s); forces body frame (N, N, N, N m).
 A 4-DoF model packs into 16 floats (:func:`pack`): ``M`` diagonal, linear damping, quadratic
 damping, restoring vector. The same block is the controllers' nominal model ``M0, N0`` and the
 model ``tau_L`` is measured against, so :func:`nonlinear_terms` is the paper's ``N`` and ``N0``.
-As the simulated plant it carries 4 more floats
-(:meth:`~rovtrack.vehicle.model.VehicleModel.plant_block`): the added masses
+As the simulated plant it carries 4 more floats (:func:`pack_plant`): the added masses
 ``A = diag(-Xud, -Yvd, -Zwd, -Nrd)``, so that ``M_RB = M - A`` and ``M_A = A`` stay apart for a
 current (:func:`relative_terms`, :func:`derivative_in_current`). Both plants' forces end in
 one assembly, :func:`damping_and_restoring`.
@@ -39,6 +38,13 @@ def pack(model) -> np.ndarray:
     return np.concatenate(
         [model.mass, model.linear_damping, model.quadratic_damping, model.restoring]
     )
+
+
+def pack_plant(model) -> np.ndarray:
+    """The simulated plant's 20-float block: :func:`pack` then the added masses (zeros when
+    the model has none)."""
+    added = model.added_mass if model.added_mass is not None else np.zeros(4)
+    return np.concatenate([pack(model), added])
 
 
 @law(inline="ir")

@@ -69,10 +69,8 @@ class VehicleModel:
         return dof4.pack(self)
 
     def plant_block(self) -> np.ndarray:
-        """The simulated plant's 20-float block: :func:`.dof4.pack`, then the added masses
-        (zeros when not known)."""
-        added = self.added_mass if self.added_mass is not None else np.zeros(4)
-        return np.concatenate([dof4.pack(self), added])
+        """The model as the simulated plant's block (:func:`.dof4.pack_plant`, 20 floats)."""
+        return dof4.pack_plant(self)
 
     @property
     def mass_matrix(self) -> np.ndarray:
