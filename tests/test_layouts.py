@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from rovtrack._shapes import Block, Sized
-from rovtrack.actuators import thrusters
+from rovtrack.actuators import configuration, dynamics
 from rovtrack.control import openloop, pid, sliding
 from rovtrack.control.gains import SlidingModeGains
 from rovtrack.ocean import currents, faults, sensors
@@ -29,7 +29,8 @@ MODULES = [
     "rovtrack.ocean.currents",
     "rovtrack.ocean.sensors",
     "rovtrack.ocean.faults",
-    "rovtrack.actuators.thrusters",
+    "rovtrack.actuators.configuration",
+    "rovtrack.actuators.dynamics",
     "rovtrack.sim.layout",
 ]
 
@@ -266,25 +267,25 @@ def test_allocation_and_thruster_dynamics_blocks():
     m, n = 3, 4
     pinv, matrix = _distinct(1.0, m * n).reshape(m, n), _distinct(2.0, n * m).reshape(n, m)
     lower, upper = _distinct(-3.0, m), _distinct(4.0, m)
-    p = thrusters.pack_block(pinv, matrix, lower, upper)
-    at = thrusters.alloc_start.py_func
-    assert _read(p, at(thrusters.A_PINV, m, n), m * n) == pinv.ravel().tolist()
-    assert _read(p, at(thrusters.A_MATRIX, m, n), m * n) == matrix.ravel().tolist()
-    assert _read(p, at(thrusters.A_LOWER, m, n), m) == lower.tolist()
-    assert _read(p, at(thrusters.A_UPPER, m, n), m) == upper.tolist()
-    assert thrusters.dynamics_offset.py_func(m, n) == p.size == 2 * m * n + 2 * m
+    p = configuration.pack_block(pinv, matrix, lower, upper)
+    at = configuration.alloc_start.py_func
+    assert _read(p, at(configuration.A_PINV, m, n), m * n) == pinv.ravel().tolist()
+    assert _read(p, at(configuration.A_MATRIX, m, n), m * n) == matrix.ravel().tolist()
+    assert _read(p, at(configuration.A_LOWER, m, n), m) == lower.tolist()
+    assert _read(p, at(configuration.A_UPPER, m, n), m) == upper.tolist()
+    assert configuration.dynamics_offset.py_func(m, n) == p.size == 2 * m * n + 2 * m
 
-    curve = thrusters.ThrustCurve((1100.0, 1500.0, 1900.0), (-30.0, 0.5, 40.0), 2.0, 0.9)
-    dyn = thrusters.ThrusterDynamics((0.1, 0.2, 0.3), (10.0, 20.0, 30.0), (1.0, 2.0, 3.0), curve)
+    curve = dynamics.ThrustCurve((1100.0, 1500.0, 1900.0), (-30.0, 0.5, 40.0), 2.0, 0.9)
+    dyn = dynamics.ThrusterDynamics((0.1, 0.2, 0.3), (10.0, 20.0, 30.0), (1.0, 2.0, 3.0), curve)
     d = dyn.pack()
-    start = thrusters.dynamics_start.py_func
-    assert d[start(thrusters.D_FLAG, m)] == 1.0
-    assert _read(d, start(thrusters.D_TIME_CONSTANT, m), m) == [0.1, 0.2, 0.3]
-    assert _read(d, start(thrusters.D_RATE_LIMIT, m), m) == [10.0, 20.0, 30.0]
-    assert _read(d, start(thrusters.D_DEADBAND, m), m) == [1.0, 2.0, 3.0]
-    c = d[start(thrusters.D_CURVE, m) :]
-    k = int(c[thrusters.CURVE_COUNT])
-    assert (k, c[thrusters.CURVE_RESOLUTION], c[thrusters.CURVE_SCALE]) == (3, 2.0, 0.9)
-    at_k = thrusters.curve_start.py_func
-    assert _read(c, at_k(thrusters.CURVE_COMMAND, k), k) == [1100.0, 1500.0, 1900.0]
-    assert _read(c, at_k(thrusters.CURVE_THRUST, k), k) == [-30.0, 0.5, 40.0]
+    start = dynamics.dynamics_start.py_func
+    assert d[start(dynamics.D_FLAG, m)] == 1.0
+    assert _read(d, start(dynamics.D_TIME_CONSTANT, m), m) == [0.1, 0.2, 0.3]
+    assert _read(d, start(dynamics.D_RATE_LIMIT, m), m) == [10.0, 20.0, 30.0]
+    assert _read(d, start(dynamics.D_DEADBAND, m), m) == [1.0, 2.0, 3.0]
+    c = d[start(dynamics.D_CURVE, m) :]
+    k = int(c[dynamics.CURVE_COUNT])
+    assert (k, c[dynamics.CURVE_RESOLUTION], c[dynamics.CURVE_SCALE]) == (3, 2.0, 0.9)
+    at_k = dynamics.curve_start.py_func
+    assert _read(c, at_k(dynamics.CURVE_COMMAND, k), k) == [1100.0, 1500.0, 1900.0]
+    assert _read(c, at_k(dynamics.CURVE_THRUST, k), k) == [-30.0, 0.5, 40.0]

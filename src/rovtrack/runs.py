@@ -8,15 +8,17 @@ from pathlib import Path
 from typing import Any
 
 from .control.registry import PAPER_CONTROLLERS
-from .errors import SimulationDiverged
+from .errors import RovtrackError, SimulationDiverged
 from .metrics import compute_metrics, non_finite_metric
 from .paper import PAPER_SCENARIOS
 from .scenario import Scenario, load_scenario
 from .sim.engines import run_loop
 from .sim.result import SimResult
+from .store.fingerprint import scenario_files, vehicle_identity
+from .store.kept_files import KEPT_DIR, kept_files
 from .store.provenance import provenance
 from .store.rundir import OutputError, StagedDirectory, check_output_dir
-from .store.storage import write_json, write_text, write_timeseries
+from .store.storage import _atomic, write_json, write_text, write_timeseries
 from .vehicle.loader import load_vehicle
 
 
@@ -47,9 +49,30 @@ def run_scenario(
     return Run(scenario, kind, result, metrics)
 
 
+def check_scenario(scenario: Scenario, controller: str | None = None):
+    """Every check ``rovtrack run`` makes before it simulates, without simulating: the memory
+    budget and the closed loop's construction (controller against vehicle, gains, observer,
+    allocation). ``rovtrack check`` runs this, so a file it passes is one ``run`` accepts.
+
+    Returns the run's :class:`~rovtrack.budget.RunBudget`.
+    """
+    from .budget import check_run_budget
+
+    budget = check_run_budget(scenario)
+    scenario.build(controller or scenario.controller_kind)
+    return budget
+
+
 def default_run_dir(scenario: Scenario, controller: str | None = None) -> Path:
-    """``results/<scenario>/<controller>``: where ``rovtrack run`` writes without ``--out``."""
-    return Path("results") / scenario.name / (controller or scenario.controller_kind)
+    """``results/<scenario>/<controller>``: where ``rovtrack run`` writes without ``--out``.
+
+    Both names pass through :func:`~rovtrack.store.names.path_component`, so that no scenario
+    name (``../elsewhere``) or controller kind points outside ``results/``.
+    """
+    from .store.names import path_component
+
+    kind = controller or scenario.controller_kind
+    return Path("results") / path_component(scenario.name) / path_component(kind)
 
 
 def prepare_run(scenario: Scenario, out_dir: Path) -> StagedDirectory:
@@ -67,12 +90,28 @@ def prepare_run(scenario: Scenario, out_dir: Path) -> StagedDirectory:
     return StagedDirectory(out_dir, needed_bytes=budget.file_bytes)
 
 
+class RunWriteError(RovtrackError):
+    """A finished run could not be written (exit status 1): the disk is full, a quota, I/O."""
+
+
 def write_run_files(run: Run, directory: Path, timeseries_format: str = "parquet") -> None:
-    """Write metrics.json, timeseries.<fmt>, run.json and scenario.toml into ``directory``."""
+    """Write metrics.json, timeseries.<fmt>, run.json and scenario.toml into ``directory``, and
+    every other file the scenario read into ``directory/files`` (:mod:`rovtrack.store.kept_files`).
+
+    ``run.json`` also records the resolved vehicle (every parameter and thruster) and the path
+    and SHA-256 of every file read, as a campaign's manifest does.
+    """
     directory = Path(directory)
     write_timeseries(directory / f"timeseries.{timeseries_format}", run.result)
-    text = Path(run.scenario.source).read_text(encoding="utf-8")
-    write_text(directory / "scenario.toml", text)
+    kept = kept_files(run.scenario)
+    write_text(directory / "scenario.toml", kept.scenario_text)
+    for name, original in kept.copies.items():
+        data = original.read_bytes()  # byte for byte: its SHA-256 is in run.json
+        _atomic(directory / KEPT_DIR / name, lambda tmp, data=data: tmp.write_bytes(data))
+    files = scenario_files(run.scenario)
+    for role, entry in files.items():
+        if role != "scenario":
+            entry["kept"] = f"{KEPT_DIR}/{Path(entry['path']).name}"
     write_json(
         directory / "run.json",
         {
@@ -81,6 +120,9 @@ def write_run_files(run: Run, directory: Path, timeseries_format: str = "parquet
             "controller": run.controller,
             "engine": run.result.meta.get("engine"),
             "meta": run.result.meta,
+            "vehicle": vehicle_identity(run.scenario),
+            "files": files,
+            "self_contained": kept.self_contained,
             "provenance": provenance(),
         },
     )
@@ -103,12 +145,19 @@ def save_run(
     stage : an entered :class:`~rovtrack.store.rundir.StagedDirectory` for ``out_dir`` (from
         :func:`prepare_run`, entered before simulating); default a new one.
     """
-    if stage is not None:
-        write_run_files(run, stage.path, timeseries_format)
-        return stage.commit()
-    with StagedDirectory(out_dir) as staged:
-        write_run_files(run, staged.path, timeseries_format)
-        return staged.commit()
+    try:
+        if stage is not None:
+            write_run_files(run, stage.path, timeseries_format)
+            return stage.commit()
+        with StagedDirectory(out_dir) as staged:
+            write_run_files(run, staged.path, timeseries_format)
+            return staged.commit()
+    except OSError as exc:  # a full disk, a quota, an I/O error: the file and the reason
+        where = Path(exc.filename).name if exc.filename else "its files"
+        raise RunWriteError(
+            f"{out_dir}: the run could not be written ({where}: {exc.strerror or exc}); "
+            f"{out_dir} keeps what it held before"
+        ) from None
 
 
 def prepare_reproduction(out_dir: Path, pairs: Iterable[tuple[str, str]]) -> None:

@@ -13,12 +13,15 @@ the values.
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
 from .._jit import law
 from .._shapes import Block
+from ..kinds import CONTROLLERS
 
-OPEN_LOOP_TAG = 3
+OPEN_LOOP_TAG = CONTROLLERS.tag("open-loop")
 #: What a controller's command holds (shared with :mod:`rovtrack.sim.dispatch`).
 MODE_CONTROLLED, MODE_WRENCH, MODE_THRUST = 0, 1, 2
 #: Packed parameters: the mode, the number of values, then the values (``count`` floats: the
@@ -49,6 +52,10 @@ class OpenLoop:
     TAG = OPEN_LOOP_TAG
     has_observer = False
     state = np.zeros(0)
+    #: The settings a scenario may give (``[controller]`` keys): exactly one of them.
+    GAINS = ("tau", "u")
+    #: Nothing to tune.
+    TUNABLE: ClassVar[dict[str, tuple[float, float]]] = {}
 
     def __init__(self, model=None, sample_time: float = 0.01, tau=None, u=None) -> None:
         if (tau is None) == (u is None):

@@ -20,8 +20,10 @@ import pandas as pd
 from ..errors import RovtrackError
 from ..scheduler import check_scheduler as _check_scheduler
 from ..scheduler import dask_session
+from ..store.fingerprint import identity_hash
 from ..store.provenance import provenance
-from .plan import CampaignPlan, identity_hash, run_chunk
+from ..store.storage import stale_temporaries
+from .plan import CampaignPlan, run_chunk
 from .table import (
     CampaignError,
     DamagedManifest,
@@ -99,7 +101,8 @@ def check_campaign_budget(plan: CampaignPlan, out_dir: Path) -> None:
     """Refuse (:class:`CampaignError`) a campaign whose table cannot fit in memory or on disk,
     or that would take longer than :data:`rovtrack.budget.MAX_CAMPAIGN_SECONDS`; before any file
     is written or any per-chunk structure allocated."""
-    from ..budget import campaign_budget, check_disk, size
+    from ..budget import campaign_budget, size
+    from ..store.rundir import check_disk
 
     b = campaign_budget(plan)
     if b.problem is not None:
@@ -260,8 +263,8 @@ def run_campaign(
     if not out_dir.is_dir():
         raise CampaignError(f"{out_dir}: exists and is not a directory")
     done, damaged, created, rebuilt = _prepare(plan, out_dir, resume)
-    if resume:  # a chunk half-written by a killed run: its temporary is garbage now
-        for stale in (out_dir / "chunks").glob(".*.tmp"):
+    if resume:  # a chunk half-written by a killed run; another live process's are kept
+        for stale in stale_temporaries(out_dir / "chunks"):
             stale.unlink(missing_ok=True)
     key = identity_hash(plan.identity())
     todo = [c for c in range(plan.n_chunks) if c not in done]

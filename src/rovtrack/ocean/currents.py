@@ -36,8 +36,12 @@ import numpy as np
 
 from .._jit import law, standard_normal
 from .._shapes import Block
+from ..kinds import CURRENTS as CURRENT_KINDS
+from ..kinematics import rotate_transpose, yaw_rotate_transpose
 
-NONE_TAG, CONSTANT_TAG, GAUSS_MARKOV_TAG = 0, 1, 2
+NONE_TAG = CURRENT_KINDS.tag("none")
+CONSTANT_TAG = CURRENT_KINDS.tag("constant")
+GAUSS_MARKOV_TAG = CURRENT_KINDS.tag("gauss-markov")
 #: The block: kind tag, mean (NED, m/s), sigma (m/s), time constant (s).
 BLOCK = Block("C_", ("kind", 1), ("mean", 3), ("sigma", 3), ("time", 1))
 C_KIND, C_MEAN, C_SIGMA, C_TIME = BLOCK.offsets
@@ -63,7 +67,8 @@ class CurrentModel:
 
     def __post_init__(self) -> None:
         if self.kind not in CURRENTS:
-            raise ValueError(f"unknown current kind {self.kind!r} (expected one of {CURRENTS})")
+            known = ", ".join(CURRENTS)
+            raise ValueError(f"unknown current kind {self.kind!r} (expected one of: {known})")
         if not all(math.isfinite(v) for v in (*self.mean, *self.sigma)):
             raise ValueError("current: mean and sigma must be finite")
         if any(s < 0 for s in self.sigma):
@@ -80,8 +85,8 @@ class CurrentModel:
         )
 
 
-#: ``[current] kind`` -> law tag.
-CURRENTS: dict[str, int] = {"constant": CONSTANT_TAG, "gauss-markov": GAUSS_MARKOV_TAG}
+#: ``[current] kind`` -> law tag (the kinds a scenario may name; :data:`rovtrack.kinds.CURRENTS`).
+CURRENTS: dict[str, int] = {k: CURRENT_KINDS.tag(k) for k in CURRENT_KINDS.selectable()}
 
 
 def no_current() -> np.ndarray:
@@ -105,16 +110,19 @@ def initial(c, out):
 @law(inline="llvm")
 def advance(c, dt, now, following):
     """One step: ``now`` takes the value of ``following`` (``v_k``), ``following`` becomes
-    ``v_{k+1}`` (see the module)."""
+    ``v_{k+1}`` (see the module). An unknown tag is an error, as in :func:`initial`."""
+    tag = c[C_KIND]
     for i in range(3):
         now[i] = following[i]
-    if c[C_KIND] == GAUSS_MARKOV_TAG:
+    if tag == GAUSS_MARKOV_TAG:
         a = math.exp(-dt / c[C_TIME])
         b = math.sqrt(1.0 - a * a)
         for i in range(3):
             mean = c[C_MEAN + i]
             w = standard_normal()
             following[i] = mean + (now[i] - mean) * a + c[C_SIGMA + i] * b * w
+    elif tag != CONSTANT_TAG and tag != NONE_TAG:
+        raise ValueError("unknown current tag")
 
 
 @law(inline="llvm")
@@ -137,20 +145,18 @@ def body_current(n, att6, att4_c, att4_s, nu, now, following, elapsed, dt, nu_c,
         nu_c[i] = 0.0
         nu_c_dot[i] = 0.0
     if n == 6:
-        for i in range(3):  # R^T v: column i of R
-            nu_c[i] = att6[i] * vx + att6[3 + i] * vy + att6[6 + i] * vz
-            nu_c_dot[i] = att6[i] * ax + att6[3 + i] * ay + att6[6 + i] * az
+        nu_c[0], nu_c[1], nu_c[2] = rotate_transpose(att6, 0, vx, vy, vz)
+        nu_c_dot[0], nu_c_dot[1], nu_c_dot[2] = rotate_transpose(att6, 0, ax, ay, az)
         p, q, r = nu[3], nu[4], nu[5]
         c0, c1, c2 = nu_c[0], nu_c[1], nu_c[2]
         nu_c_dot[0] -= q * c2 - r * c1
         nu_c_dot[1] -= r * c0 - p * c2
         nu_c_dot[2] -= p * c1 - q * c0
     else:
-        c, s = att4_c, att4_s
-        nu_c[0] = c * vx + s * vy
-        nu_c[1] = -s * vx + c * vy
+        nu_c[0], nu_c[1] = yaw_rotate_transpose(att4_c, att4_s, vx, vy)
         nu_c[2] = vz
         r = nu[3]
-        nu_c_dot[0] = c * ax + s * ay + r * nu_c[1]
-        nu_c_dot[1] = -s * ax + c * ay - r * nu_c[0]
+        bx, by = yaw_rotate_transpose(att4_c, att4_s, ax, ay)
+        nu_c_dot[0] = bx + r * nu_c[1]
+        nu_c_dot[1] = by - r * nu_c[0]
         nu_c_dot[2] = az

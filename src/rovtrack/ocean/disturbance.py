@@ -19,14 +19,19 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from .._jit import law
-from ..kinematics import transpose_rotate
+from ..kinds import DISTURBANCES, plant_laws
+from ..kinematics import rotate_transpose, yaw_rotate_transpose
 from ..vehicle import dof4, dof6
 
 #: Order of the 7 polynomial coefficients of one cable force component:
 #: ``f = c0 + cX X + cY Y + cZ Z + cXX X^2 + cYY Y^2 + cZZ Z^2``.
 CABLE_TERMS: tuple[str, ...] = ("1", "X", "Y", "Z", "X^2", "Y^2", "Z^2")
-CABLE_TAG, SINUSOID_TAG, CONSTANT_TAG = 0, 1, 2
+CABLE_TAG = DISTURBANCES.tag("cable-tms")
+SINUSOID_TAG = DISTURBANCES.tag("sinusoid")
+CONSTANT_TAG = DISTURBANCES.tag("constant")
 BODY_FRAME, INERTIAL_FRAME = 0, 1
+#: ``frame`` of a disturbance -> its packed flag; any other value is an error.
+FRAMES: dict[str, int] = {"body": BODY_FRAME, "inertial": INERTIAL_FRAME}
 #: Floats per packed disturbance (the cable's 3 x 7 coefficients and moment arm is the largest).
 BLOCK_SIZE = 22
 #: Floats of a sinusoid's memo: the time and the force (up to 6 axes).
@@ -113,13 +118,10 @@ def inertial_to_body(n, att, f):
     ``R_zyx^T`` on forces and moments (``att`` of :func:`rovtrack.vehicle.dof6.attitude`).
     """
     if n == 4:
-        c, s = att[dof4.ATT_C], att[dof4.ATT_S]
-        f0, f1 = f[0], f[1]
-        f[0] = c * f0 + s * f1
-        f[1] = -s * f0 + c * f1
+        f[0], f[1] = yaw_rotate_transpose(att[dof4.ATT_C], att[dof4.ATT_S], f[0], f[1])
     else:
-        transpose_rotate(att, dof6.ATT_R, f, 0)
-        transpose_rotate(att, dof6.ATT_R, f, 3)
+        f[0], f[1], f[2] = rotate_transpose(att, dof6.ATT_R, f[0], f[1], f[2])
+        f[3], f[4], f[5] = rotate_transpose(att, dof6.ATT_R, f[3], f[4], f[5])
 
 
 # -- Python shells ------------------------------------------------------------------------------
@@ -128,14 +130,19 @@ def _axes(values, dof: int, name: str) -> np.ndarray:
     v = np.asarray(values, dtype=float)
     if v.shape == (dof,):
         return v
-    if v.shape == (4,) and dof == 6:
-        return np.array([v[0], v[1], v[2], 0.0, 0.0, v[3]])
-    wanted = "4" if dof == 4 else "4 or 6"
+    if v.shape == (4,):  # X, Y, Z, N on the plant's controlled axes
+        full = np.zeros(dof)
+        full[list(plant_laws(dof).CONTROLLED)] = v
+        return full
+    wanted = " or ".join(sorted({"4", str(dof)}))
     raise ValueError(f"{name}: expected {wanted} numbers for a {dof}-DoF vehicle, got {v.shape}")
 
 
-def _dof_of(eta) -> int:
-    return 6 if len(eta) == 6 else 4
+def _frame(frame: str) -> str:
+    """``frame`` if it is one of :data:`FRAMES`, else ValueError (never a silent body frame)."""
+    if frame not in FRAMES:
+        raise ValueError(f"frame: expected one of {tuple(FRAMES)}, got {frame!r}")
+    return frame
 
 
 class _Shell:
@@ -148,19 +155,23 @@ class _Shell:
         """This disturbance's :data:`BLOCK_SIZE`-float block for a ``dof``-DoF vehicle."""
         raise NotImplementedError
 
-    def __call__(self, t: float, eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
-        from ..sim.dispatch import disturbance as evaluate  # the engines' own dispatch
+    def evaluate(self, p, n, t, eta, memo, out) -> None:
+        """This kind's law on its packed row ``p[0]``, before any rotation."""
+        raise NotImplementedError
 
+    def __call__(self, t: float, eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
         eta = np.asarray(eta, dtype=float)
         if eta.shape not in ((4,), (6,)):
             raise ValueError(f"eta: expected 4 or 6 numbers, got shape {eta.shape}")
-        n = _dof_of(eta)
+        plant = plant_laws(eta.size)
+        n = plant.DOF
         att = np.empty(dof6.ATT_SIZE)
-        (dof4 if n == 4 else dof6).attitude(eta, att)
+        plant.attitude(eta, att)
         out = np.empty(n)
         memo = np.full((1, MEMO_SIZE), np.nan)
-        frame = INERTIAL_FRAME if self.frame == "inertial" else BODY_FRAME
-        evaluate(self.TAG, frame, self.pack(n)[None, :], 0, n, t, eta, att, memo, out)
+        self.evaluate(self.pack(n)[None, :], n, float(t), eta, memo, out)
+        if FRAMES[self.frame] == INERTIAL_FRAME:
+            inertial_to_body(n, att, out)
         return out
 
 
@@ -192,13 +203,14 @@ class CableTMS(_Shell):
         self.coefficients = np.array([fx, fy, fz], dtype=float)
         if self.coefficients.shape != (3, len(CABLE_TERMS)):
             raise ValueError(f"each cable force needs {len(CABLE_TERMS)} coefficients")
-        if frame not in ("inertial", "body"):
-            raise ValueError("frame must be 'inertial' or 'body'")
         self.moment_arm = float(moment_arm)
-        self.frame = frame
+        self.frame = _frame(frame)
 
     def pack(self, dof: int) -> np.ndarray:
         return np.concatenate([self.coefficients.ravel(), [self.moment_arm]])
+
+    def evaluate(self, p, n, t, eta, memo, out) -> None:
+        cable(p, 0, n, eta, out)
 
 
 class Sinusoid(_Shell):
@@ -221,7 +233,7 @@ class Sinusoid(_Shell):
         self.phase = np.zeros_like(self.amplitude) if phase is None else np.asarray(phase, float)
         if not self.amplitude.shape == self.omega.shape == self.phase.shape:
             raise ValueError("amplitude, omega and phase need the same number of entries")
-        self.frame = frame
+        self.frame = _frame(frame)
 
     def pack(self, dof: int) -> np.ndarray:
         parts = [
@@ -236,6 +248,9 @@ class Sinusoid(_Shell):
         block[: 3 * dof] = np.concatenate(parts)
         return block
 
+    def evaluate(self, p, n, t, eta, memo, out) -> None:
+        sinusoid(p, 0, n, t, memo, out)
+
 
 class Constant(_Shell):
     """A constant generalized force ``value`` (4 or 6 entries), body frame unless inertial."""
@@ -245,12 +260,15 @@ class Constant(_Shell):
 
     def __init__(self, value, frame: str = "body") -> None:
         self.value = np.asarray(value, dtype=float)
-        self.frame = frame
+        self.frame = _frame(frame)
 
     def pack(self, dof: int) -> np.ndarray:
         block = np.zeros(BLOCK_SIZE)
         block[:dof] = _axes(self.value, dof, "value")
         return block
+
+    def evaluate(self, p, n, t, eta, memo, out) -> None:
+        constant(p, 0, n, out)
 
 
 class SumOfDisturbances:
@@ -262,7 +280,7 @@ class SumOfDisturbances:
         self.parts = tuple(parts)
 
     def __call__(self, t: float, eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
-        total = np.zeros(_dof_of(eta))
+        total = np.zeros(len(eta))
         for part in self.parts:
             total = total + part(t, eta, nu)
         return total

@@ -42,6 +42,7 @@ import numpy as np
 
 from .._jit import law, standard_normal
 from .._shapes import Block
+from ..kinds import SENSOR_FILTERS
 from ..vehicle import dof4, dof6
 
 #: Components a block has room for: ``[eta, nu]`` of a 6-DoF vehicle.
@@ -68,8 +69,9 @@ RING_WIDTH = 2 * SLOTS
 MAX_DELAY = 60.0
 #: Longest sampling period (s).
 MAX_PERIOD = 3600.0
-#: ``[sensors] filter`` -> flag.
-FILTERS: dict[str, int] = {"none": 0, "dead-reckoning": 1}
+#: ``[sensors] filter`` -> flag (its tag in :data:`rovtrack.kinds.SENSOR_FILTERS`; 0: none).
+FILTERS: dict[str, int] = {k: SENSOR_FILTERS.tag(k) for k in SENSOR_FILTERS}
+NO_FILTER = SENSOR_FILTERS.tag("none")
 
 #: Channel -> the components of ``[eta, nu]`` it measures, on 4 and on 6 DoF.
 CHANNELS: dict[str, tuple[tuple[int, ...], tuple[int, ...]]] = {
@@ -113,7 +115,7 @@ class SensorSuite:
 
     def __post_init__(self) -> None:
         if self.filter not in FILTERS:
-            raise ValueError(f"unknown sensor filter {self.filter!r} (expected one of {FILTERS})")
+            raise ValueError(SENSOR_FILTERS.unknown(self.filter))
         if not 0.0 < self.filter_gain <= 1.0:
             raise ValueError(f"filter_gain: expected a number in (0, 1], got {self.filter_gain}")
 
@@ -204,7 +206,7 @@ def measure(s, k, n, dt, eta, nu, ring, eta_m, nu_m, att, rate):
     (``dof6.ATT_SIZE`` floats) and ``rate`` (1 x n) are scratch.
     """
     q = ring.shape[0]
-    filtered = s[S_FILTER] != 0.0
+    filtered = s[S_FILTER] != NO_FILTER
     if filtered and k > 0:
         dead_reckon(n, dt, eta_m, nu_m, att, rate)
     for slot in range(2 * n):  # component `slot` of [eta, nu]

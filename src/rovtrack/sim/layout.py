@@ -20,7 +20,9 @@ import numpy as np
 
 from .._jit import law
 from .._shapes import Block, Sized
-from ..actuators.thrusters import D_FLAG, PINV_CLIP_TAG, dynamics_offset
+from ..actuators.allocation import PINV_CLIP_TAG
+from ..actuators.configuration import dynamics_offset
+from ..actuators.dynamics import D_FLAG
 from ..control import pid, sliding
 from ..control.sliding import DSMC_TAG, NDO_STDSMC_TAG, STDSMC_TAG
 from ..metrics import A_THRUSTERS
@@ -151,7 +153,7 @@ class RunModel(NamedTuple):
     ints : the header (``I_*``).  sim : dt (s) and the divergence limits (``F_*``).
     plant : the plant's packed model (:mod:`rovtrack.vehicle.dof4` / ``dof6``).
     nominal : the 4-DoF model ``tau_L`` is measured against (docs/spec.md §4.1).
-    alloc : the allocator's block (:func:`rovtrack.actuators.thrusters.pack_block`); table : the
+    alloc : the allocator's block (:func:`rovtrack.actuators.configuration.pack_block`); table : the
         redistributed allocator's reduced pseudo-inverses (the whole batch's).
     dist_kinds : (q, 2) kind and frame tags; dist : (q, BLOCK_SIZE) their parameters.
     eta0, nu0 : initial state (n each).

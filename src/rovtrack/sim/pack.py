@@ -91,7 +91,7 @@ def _check_allocator(allocator) -> None:
     if component_tag(allocator) < 0:
         raise UnsupportedComponent(
             f"allocator {type(allocator).__qualname__} is not a built-in kind; use the kinds "
-            "of rovtrack.actuators.thrusters.ALLOCATORS"
+            "of rovtrack.actuators.allocation.ALLOCATORS"
         )
 
 

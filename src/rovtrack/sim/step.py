@@ -47,7 +47,8 @@ import math
 import numpy as np
 
 from .._jit import law
-from ..actuators.thrusters import D_FLAG, apply, dynamics_offset, respond, saturate_and_apply
+from ..actuators.configuration import apply, dynamics_offset, saturate_and_apply
+from ..actuators.dynamics import D_FLAG, respond
 from ..ocean import currents, faults, sensors
 from . import dispatch
 from .axes import controlled_axis, gather_controlled

@@ -32,15 +32,25 @@ import sys
 import time
 from pathlib import Path
 
+from ..budget import size
 from ..errors import ScenarioError
+from .storage import process_alive
 
 try:  # POSIX; without it (Windows) liveness falls back to the pid in the name
     import fcntl
 except ImportError:  # pragma: no cover
     fcntl = None  # type: ignore[assignment]
 
-#: The files ``rovtrack run`` writes into a run directory.
-RUN_FILES = ("metrics.json", "run.json", "scenario.toml", "timeseries.parquet", "timeseries.csv")
+#: The files ``rovtrack run`` writes into a run directory (``files``: the files the scenario
+#: read besides itself, :mod:`rovtrack.store.kept_files`).
+RUN_FILES = (
+    "metrics.json",
+    "run.json",
+    "scenario.toml",
+    "timeseries.parquet",
+    "timeseries.csv",
+    "files",
+)
 #: What else may be in a run directory that a new run replaces (``rovtrack plot``'s default).
 REPLACEABLE = (*RUN_FILES, "figures")
 #: Hidden temporaries: ours (``.NAME.tmp-PID-HEX``, ``.NAME.old-PID-HEX``) and the per-file
@@ -119,18 +129,6 @@ def _lock(fd: int, blocking: bool) -> bool:
     return True
 
 
-def _pid_alive(pid: int) -> bool:
-    if pid == os.getpid():
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except OSError:  # EPERM: alive, someone else's
-        return True
-    return True
-
-
 def remove_stale(parent: Path) -> list[Path]:
     """Remove the leftover staging directories in ``parent`` of processes that are gone.
 
@@ -157,7 +155,7 @@ def remove_stale(parent: Path) -> list[Path]:
                 age = time.time() - entry.stat(follow_symlinks=False).st_mtime
             except OSError:
                 continue
-            if _pid_alive(int(match.group(1))) and age < STALE_AGE:
+            if process_alive(int(match.group(1))) and age < STALE_AGE:
                 continue  # just being created (not yet locked), or a reused pid: not yet
             shutil.rmtree(path, ignore_errors=True)
             removed.append(path)
@@ -189,6 +187,21 @@ def _exchange(a: Path, b: Path) -> bool:
     raise OSError(code, os.strerror(code), str(b))
 
 
+def check_disk(directory: Path, needed: int, what: str) -> None:
+    """:class:`OutputError` when the file system of ``directory`` has less than ``needed`` free."""
+    probe = Path(directory)
+    try:
+        while not probe.exists() and probe != probe.parent:
+            probe = probe.parent
+        free = shutil.disk_usage(probe).free
+    except (OSError, ValueError):  # the path itself is unusable: reported where it is created
+        return
+    if needed > free:
+        raise OutputError(
+            directory, f"{what} needs about {size(needed)} of disk, only {size(free)} free"
+        )
+
+
 class StagedDirectory:
     """Build a directory in a hidden sibling and :meth:`commit` it into place as a whole.
 
@@ -213,8 +226,6 @@ class StagedDirectory:
 
     # -- setup ----------------------------------------------------------------------------
     def __enter__(self) -> StagedDirectory:
-        from ..budget import check_disk
-
         check_output_dir(self.target)
         parent = self.target.parent
         try:

@@ -28,10 +28,9 @@ held-out plants are runs ``P … P+H-1`` of the same campaign: never a training 
 
 from __future__ import annotations
 
+import contextlib
 import functools
-import itertools
 import math
-import uuid
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,21 +39,26 @@ from typing import Any
 import numpy as np
 
 from ..control.registry import CONTROLLERS
-from ..errors import RovtrackError
-from ..montecarlo.sampling import build_run, sample_run
+from ..metrics import mean_rmse
 from ..scenario import Scenario
 from ..scheduler import check_scheduler, dask_session
-from ..sim.engines import run_batch
+from .evaluation import Evaluator, evaluate, evaluate_slice  # noqa: F401  (this module's API)
+from .store import (
+    DATABASE,
+    STUDY_NAME,
+    StudyLock,
+    StudyStoreError,
+    TuningError,
+    check_database,
+    differences,
+)
 
 #: Score of a plant on which the run diverged (worse than any RMSE a run that holds can have).
 DIVERGED_SCORE = 1.0e3
-STUDY_NAME = "rovtrack-tune"
 SAMPLERS = ("tpe", "cmaes", "random")
 STATISTICS = ("median", "mean")
-
-
-class TuningError(RovtrackError, ValueError):
-    """A tuning request that cannot be carried out (exit 2 in the CLI)."""
+#: The campaign seed's range (as ``rovtrack mc --seed``).
+MAX_SEED = 2**63 - 1
 
 
 @dataclass(frozen=True)
@@ -69,8 +73,7 @@ class Objective:
         """One plant's score from its metrics."""
         if metrics.get("diverged"):
             return DIVERGED_SCORE
-        rmse = metrics["rmse"]
-        score = float(np.mean([rmse[a] for a in ("x", "y", "z", "psi")]))
+        score = float(mean_rmse(metrics["rmse"]))
         score += self.chattering_weight * metrics["chattering"]["tv_per_second_mean"] / 1000.0
         score += self.saturation_weight * float(np.mean(metrics["saturation"]))
         return score if math.isfinite(score) else DIVERGED_SCORE
@@ -114,6 +117,15 @@ class TuningPlan:
                 raise TuningError(f"{name}: expected at least 1, got {value}")
         if self.held_out < 0:
             raise TuningError(f"--held-out: expected >= 0, got {self.held_out}")
+        if not 0 <= self.seed <= MAX_SEED:
+            raise TuningError(f"--seed: expected an integer in [0, 2^63 - 1], got {self.seed}")
+        from ..budget import check_tuning_budget
+
+        problem = check_tuning_budget(
+            self.scenario, self.trials, self.plants, self.held_out, self.batch
+        )
+        if problem is not None:
+            raise TuningError(f"--plants: {problem}")
         if self.sampler not in SAMPLERS:
             raise TuningError(f"--sampler: expected one of {', '.join(SAMPLERS)}")
         if self.objective.statistic not in STATISTICS:
@@ -138,10 +150,13 @@ class TuningPlan:
     def identity(self) -> dict[str, Any]:
         """What a resumed study must share with the one on disk (``batch`` only when it is not
         1, so that a study written before batches existed resumes)."""
-        from ..montecarlo.plan import scenario_fingerprint
+        from ..store.fingerprint import scenario_files, scenario_fingerprint, vehicle_identity
 
+        files = scenario_files(self.scenario)
         identity = {
             "scenario": scenario_fingerprint(self.scenario),
+            "vehicle": vehicle_identity(self.scenario),
+            "files": {role: entry["sha256"] for role, entry in files.items()},
             "controller": self.controller,
             "plants": self.plants,
             "seed": self.seed,
@@ -162,83 +177,6 @@ class TuningPlan:
 
     def held_out_indices(self) -> range:
         return range(self.plants, self.plants + self.held_out)
-
-
-def evaluate(
-    plan: TuningPlan, gains: dict[str, Any], indices: range, workers: int | None = None
-) -> list[dict[str, Any]]:
-    """The metrics of ``plan.controller`` with ``gains`` on the campaign's runs ``indices``."""
-    return Evaluator(workers)(plan, [gains], indices)[0]
-
-
-def _loops(plan: TuningPlan, gains: dict[str, Any], indices: range) -> list:
-    return [
-        build_run(plan.scenario, sample_run(plan.scenario, plan.seed, i), plan.controller, gains)
-        for i in indices
-    ]
-
-
-def evaluate_slice(
-    plan: TuningPlan, gains: dict[str, Any], start: int, stop: int
-) -> list[dict[str, Any]]:
-    """The metrics of the runs ``start … stop-1`` with ``gains``, on one thread (a Dask task)."""
-    return run_batch(_loops(plan, gains, range(start, stop)), engine="compiled", workers=1)
-
-
-class Evaluator:
-    """Runs sets of gains on campaign plants: in this process (``workers`` threads of the
-    compiled engine, default all cores) or, with a Dask ``client``, as tasks on its workers
-    (one thread each; the plants of each set of gains split into about as many slices as the
-    cluster has threads). Each plant is one run, so the metrics are the same wherever they
-    are computed."""
-
-    def __init__(self, workers: int | None = None, client: Any = None) -> None:
-        self.workers = workers
-        self.client = client
-        self._shared: dict[int, tuple[TuningPlan, Any]] = {}
-        self._tag = uuid.uuid4().hex[:12]
-        self._count = 0
-
-    def __call__(
-        self, plan: TuningPlan, gains_list: list[dict[str, Any]], indices: range
-    ) -> list[list[dict[str, Any]]]:
-        """The metrics of each set of ``gains_list`` on the runs ``indices``, in order."""
-        if not gains_list:
-            return []
-        if self.client is None:
-            loops = [loop for gains in gains_list for loop in _loops(plan, gains, indices)]
-            rows = run_batch(loops, engine="compiled", workers=self.workers)
-            n = len(indices)
-            return [rows[k * n : (k + 1) * n] for k in range(len(gains_list))]
-        return self._on_dask(plan, gains_list, indices)
-
-    def _on_dask(self, plan, gains_list, indices) -> list[list[dict[str, Any]]]:
-        client = self.client
-        if id(plan) not in self._shared:
-            self._shared[id(plan)] = (plan, client.scatter(plan, broadcast=True))
-        shared = self._shared[id(plan)][1]
-        threads = max(1, sum(client.nthreads().values()))
-        pieces = max(1, min(len(indices), math.ceil(threads / len(gains_list))))
-        bounds = np.linspace(indices.start, indices.stop, pieces + 1).round().astype(int)
-        futures, owner = [], []
-        for k, gains in enumerate(gains_list):
-            for lo, hi in itertools.pairwise(bounds):
-                if hi > lo:
-                    self._count += 1
-                    key = f"rovtrack-tune-{self._tag}-{self._count:08d}"
-                    futures.append(
-                        client.submit(evaluate_slice, shared, gains, int(lo), int(hi), key=key)
-                    )
-                    owner.append(k)
-        try:
-            parts = client.gather(futures)
-        except BaseException:
-            client.cancel(futures)
-            raise
-        out: list[list[dict[str, Any]]] = [[] for _ in gains_list]
-        for k, part in zip(owner, parts, strict=True):
-            out[k].extend(part)
-        return out
 
 
 def _sampler(plan: TuningPlan, place: int):
@@ -293,12 +231,14 @@ def open_study(plan: TuningPlan, out_dir: Path, resume: bool):
     import optuna
 
     out_dir = Path(out_dir)
-    db = out_dir / "study.db"
-    if db.exists() and not resume:
-        raise TuningError(f"{out_dir}: holds a study already: use --resume or another --out")
-    if resume and not db.exists():
+    db = out_dir / DATABASE
+    if db.exists():
+        check_database(db)  # damaged or foreign: refused, never written to
+        if not resume:
+            raise TuningError(f"{out_dir}: holds a study already: use --resume or another --out")
+    elif resume:
         raise TuningError(f"{out_dir}: no study.db to resume")
-    out_dir.mkdir(parents=True, exist_ok=True)
+    _prepare_out_dir(out_dir)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     storage = f"sqlite:///{db}"
     identity = plan.identity()
@@ -309,14 +249,33 @@ def open_study(plan: TuningPlan, out_dir: Path, resume: bool):
     except Exception as exc:  # a damaged or foreign SQLite file
         raise TuningError(f"{db}: cannot be opened as a study ({type(exc).__name__})") from None
     stored = study.user_attrs.get("identity")
+    if stored is None and resume:
+        raise StudyStoreError(f"{db}: the study there records no identity; choose another --out")
     if stored is None:
         study.set_user_attr("identity", identity)
     elif stored != identity:
-        changed = sorted(k for k in set(identity) | set(stored) if identity.get(k) != stored.get(k))
+        changed = differences(stored, identity)
+        old = "" if "vehicle" in stored else " (a study of rovtrack 0.2 records no vehicle)"
         raise TuningError(
-            f"{out_dir}: holds a study of another tuning (differs in: {', '.join(changed)})"
+            f"{out_dir}: cannot resume, the study there differs in: {'; '.join(changed[:6])}"
+            + (f" and {len(changed) - 6} more" if len(changed) > 6 else "")
+            + old
         )
     return study, storage
+
+
+def _prepare_out_dir(out_dir: Path) -> bool:
+    """Create ``out_dir`` for a study; whether it was created (removed again if the study
+    writes nothing). An existing file, or a path the system refuses, is a one-line error."""
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise TuningError(f"{out_dir}: exists and is not a directory: choose another --out")
+    existed = out_dir.exists()
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise TuningError(f"{out_dir}: cannot be created ({exc.strerror or exc})") from None
+    return not existed
 
 
 def _distributions(plan: TuningPlan) -> dict[str, Any]:
@@ -370,32 +329,54 @@ def run_tuning(
     anything is written. ``on_trial(complete, total, best)`` is called after each trial is told.
     ``objective_function`` replaces the simulation (for tests: a function of the gains).
     """
+    check_scheduler(scheduler, TuningError)
+    created = _prepare_out_dir(out_dir)
+    try:
+        with StudyLock(out_dir), dask_session(scheduler, workers, client) as dask:
+            evaluator = Evaluator(workers, dask)
+            return _tune(plan, out_dir, resume, evaluator, on_trial, objective_function)
+    except StudyStoreError:
+        raise
+    except Exception as exc:  # the database could not be written (a full disk, I/O)
+        if type(exc).__module__.split(".")[0] != "sqlalchemy":
+            raise
+        reason = str(getattr(exc, "orig", exc)) or type(exc).__name__
+        raise StudyStoreError(
+            f"{Path(out_dir) / DATABASE}: the study could not be written ({reason}); the "
+            "trials told so far are kept: --resume once the problem is fixed"
+        ) from None
+    finally:
+        if created and not (Path(out_dir) / DATABASE).exists():
+            (Path(out_dir) / "study.lock").unlink(missing_ok=True)
+            with contextlib.suppress(OSError):
+                Path(out_dir).rmdir()
+
+
+def _tune(plan, out_dir, resume, evaluator, on_trial, objective_function) -> TuningResult:
+    """:func:`run_tuning` once the study's directory is held and the scheduler reached."""
     from optuna.trial import TrialState
 
-    check_scheduler(scheduler, TuningError)
-    with dask_session(scheduler, workers, client) as dask:
-        evaluator = Evaluator(workers, dask)
-        study, _ = open_study(plan, out_dir, resume)
-        if not study.get_trials(deepcopy=False):  # trial 0: where the controller starts from
-            start = start_point(plan)
-            if start:
-                study.enqueue_trial(start)
-        while True:
-            complete = len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
-            if complete >= plan.trials:
-                break
-            batch = _next_batch(study, plan, complete)
-            gains_list = [dict(t.params) for t in batch]
-            if objective_function is not None:
-                values = [float(objective_function(g)) for g in gains_list]
-            else:
-                runs = evaluator(plan, gains_list, plan.training_indices())
-                values = [plan.objective(rows) for rows in runs]
-            for trial, value in zip(batch, values, strict=True):  # told in trial order
-                study.tell(trial.number, value)
-                complete += 1
-                if on_trial is not None:
-                    on_trial(complete, plan.trials, study.best_value)
+    study, _ = open_study(plan, out_dir, resume)
+    if not study.get_trials(deepcopy=False):  # trial 0: where the controller starts from
+        start = start_point(plan)
+        if start:
+            study.enqueue_trial(start)
+    while True:
+        complete = len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
+        if complete >= plan.trials:
+            break
+        batch = _next_batch(study, plan, complete)
+        gains_list = [dict(t.params) for t in batch]
+        if objective_function is not None:
+            values = [float(objective_function(g)) for g in gains_list]
+        else:
+            runs = evaluator(plan, gains_list, plan.training_indices())
+            values = [plan.objective(rows) for rows in runs]
+        for trial, value in zip(batch, values, strict=True):  # told in trial order
+            study.tell(trial.number, value)
+            complete += 1
+            if on_trial is not None:
+                on_trial(complete, plan.trials, study.best_value)
     best = study.best_trial
     return TuningResult(dict(best.params), float(best.value), plan.trials, study)
 
