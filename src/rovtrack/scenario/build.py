@@ -109,8 +109,14 @@ class Scenario:
 
     @cached_property
     def allocator(self) -> Allocator:
-        """The ``[allocation] kind`` allocator of this vehicle (stateless, shared by every run)."""
-        return ALLOCATORS[self.spec.allocation.kind](ThrusterConfig.from_vehicle(self.vehicle))
+        """The ``[allocation] kind`` allocator of this vehicle (stateless, shared by every run).
+
+        An allocator that cannot serve this vehicle (e.g. ``redistributed`` on more thrusters
+        than it tabulates) is a :class:`ScenarioError` at ``allocation.kind``."""
+        try:
+            return ALLOCATORS[self.spec.allocation.kind](ThrusterConfig.from_vehicle(self.vehicle))
+        except ValueError as exc:
+            raise ScenarioError(self.source, "allocation.kind", str(exc)) from None
 
     def plant_vehicle(self, delta: float | np.ndarray | None = None) -> Vehicle:
         """The simulated vehicle: nominal coefficients × (1 + delta) (docs/spec.md §2.3, §8)."""

@@ -182,8 +182,9 @@ class OpenLoopController(StrictModel):
     def _one(self) -> OpenLoopController:
         if (self.tau is None) == (self.u is None):
             raise ValueError("expected exactly one of tau (a body wrench) or u (thrusts)")
-        if len(self.tau or self.u) == 0:
-            raise ValueError("expected at least one value")
+        given, values = ("tau", self.tau) if self.tau is not None else ("u", self.u)
+        if len(values) == 0:  # [] is falsy: tested by its length, not by `or`
+            raise ValueError(f"{given}: expected at least one value, got []")
         return self
 
     def gains(self) -> dict[str, Any]:

@@ -28,6 +28,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     scenario.actuators  # noqa: B018 -- checks [actuators] against the vehicle now
     scenario.sensors  # noqa: B018 -- and [sensors], [[fault]] against the vehicle and dt
     scenario.faults  # noqa: B018
+    scenario.allocator  # noqa: B018 -- and [allocation] against the thruster count
     return scenario
 
 
@@ -63,12 +64,32 @@ def _check_dof(top: ScenarioFile, disturbances, vehicle: Vehicle, source: str) -
         for key in ("amplitude", "omega", "phase", "value"):
             values = getattr(d, key, None)
             if values is not None and len(values) not in (4, dof):
+                wanted = (
+                    "4 numbers (X, Y, Z, N)"
+                    if dof == 4
+                    else f"4 (X, Y, Z, N) or {dof} (X, Y, Z, K, M, N) numbers"
+                )
                 raise ScenarioError(
                     source,
                     f"disturbance[{i}].{key}",
-                    f"expected 4 numbers (X, Y, Z, N) for the 4-DoF vehicle {vehicle.name!r}, "
+                    f"expected {wanted} for the {dof}-DoF vehicle {vehicle.name!r}, "
                     f"got {len(values)}",
                 )
+
+
+def _check_overrides_6dof(overrides: dict[str, float], source: str) -> None:
+    """A 6-DoF override refused under its own key (``vehicle.Kp``), not under the internal
+    array it lands in (``linear_damping``)."""
+    for key, value in overrides.items():
+        if key in ("m", "W", "B") and not value > 0:
+            unit = "kg" if key == "m" else "N"
+            raise ScenarioError(source, f"vehicle.{key}", f"expected > 0 {unit}, got {value!r}")
+        if key not in ("m", "W", "B") and value > 0:
+            raise ScenarioError(
+                source,
+                f"vehicle.{key}",
+                f"expected a damping derivative <= 0 (Fossen's sign), got {value!r}",
+            )
 
 
 def _vehicle(top: ScenarioFile, scenario_path: Path) -> Vehicle:
@@ -83,6 +104,13 @@ def _vehicle(top: ScenarioFile, scenario_path: Path) -> Vehicle:
             vehicle = load_preset(section.preset)
         except ScenarioError as exc:
             raise ScenarioError(str(scenario_path), "vehicle.preset", exc.expected) from None
+    if vehicle.dof == 6 and "restoring" in section.model_fields_set:
+        raise ScenarioError(
+            str(scenario_path),
+            "vehicle.restoring",
+            f"applies to the 4-DoF model only; the 6-DoF vehicle {vehicle.name!r} takes its "
+            "restoring forces from W, B, r_g and r_b",
+        )
     overrides = section.overrides()
     if overrides:
         allowed = (
@@ -98,6 +126,8 @@ def _vehicle(top: ScenarioFile, scenario_path: Path) -> Vehicle:
                     f"not a parameter of the {vehicle.dof}-DoF vehicle {vehicle.name!r} "
                     f"(overridable: {', '.join(allowed)})",
                 )
+        if vehicle.dof == 6:  # each override checked under the key the file wrote
+            _check_overrides_6dof(overrides, str(scenario_path))
         vehicle = vehicle.with_params(vehicle.params.replace(**overrides))
         check = check_physical_6dof if vehicle.dof == 6 else check_physical
         check(vehicle.params, str(scenario_path), "vehicle")

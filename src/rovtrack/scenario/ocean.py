@@ -46,6 +46,11 @@ def _one_or_list(value: Any) -> float | list[float]:
 PerComponent = Annotated[Any, AfterValidator(_one_or_list)]
 
 
+#: The fastest current a scenario (or a Monte Carlo draw) may ask for, m/s: well beyond any
+#: ocean current (the Gulf Stream peaks near 2.5 m/s), a guard against typos.
+MAX_CURRENT_SPEED = 20.0
+
+
 class CurrentSection(StrictModel):
     """``[current]``: the water's velocity, inertial NED (``rovtrack.ocean.currents``).
 
@@ -64,8 +69,10 @@ class CurrentSection(StrictModel):
 
     @model_validator(mode="after")
     def _kind_keys(self) -> CurrentSection:
-        if self.speed > 20.0:
-            raise ValueError(f"expected a current speed <= 20 m/s, got {self.speed!r}")
+        if self.speed > MAX_CURRENT_SPEED:
+            raise ValueError(
+                f"expected a current speed <= {MAX_CURRENT_SPEED:g} m/s, got {self.speed!r}"
+            )
         if self.kind == "gauss-markov" and self.time_constant is None:
             raise ValueError('kind = "gauss-markov" needs time_constant (s)')
         if self.kind == "constant" and (self.sigma != 0.0 or self.time_constant is not None):
@@ -184,6 +191,11 @@ class CurrentRandomization(StrictModel):
     def _non_negative(self) -> CurrentRandomization:
         if self.speed is not None and self.speed[0] < 0:
             raise ValueError(f"expected speeds >= 0, got {self.speed!r}")
+        if self.speed is not None and self.speed[1] > MAX_CURRENT_SPEED:
+            raise ValueError(
+                f"expected speeds <= {MAX_CURRENT_SPEED:g} m/s (as [current] speed), "
+                f"got {self.speed!r}"
+            )
         return self
 
 

@@ -92,6 +92,13 @@ class VehicleSection(StrictModel):
     Nrr: Number | None = None
     W_minus_B: Number | None = None
 
+    @model_validator(mode="after")
+    def _one_source(self) -> VehicleSection:
+        if self.file is not None and "preset" in self.model_fields_set:
+            raise ValueError(f"give preset or file, not both (preset {self.preset!r}, file "
+                             f"{self.file!r})")  # fmt: skip
+        return self
+
     def overrides(self) -> dict[str, float]:
         return {
             k: v
@@ -263,10 +270,14 @@ class AllocationSection(StrictModel):
     faults: FaultAwareness = "unaware"
 
 
+#: The longest scenario ``name`` (characters): it names output directories and report titles.
+MAX_NAME = 128
+
+
 class ScenarioFile(StrictModel):
     """The top level; the tagged tables are validated separately (see :func:`parse_scenario`)."""
 
-    name: str
+    name: Annotated[str, Field(min_length=1, max_length=MAX_NAME)]
     description: str = ""
     duration: PositiveNumber = 160.0
     dt: PositiveNumber = 0.01
@@ -299,6 +310,18 @@ class ScenarioFile(StrictModel):
             raise ValueError("[uncertainty.actuators] needs an [actuators] table")
         if len(self.fault) > 8:
             raise ValueError(f"expected at most 8 [[fault]] entries, got {len(self.fault)}")
+        # a fault (or a drawn fault time) after the run's end would silently be no fault
+        late = [i for i, f in enumerate(self.fault) if f.time >= self.duration]
+        if late:
+            raise ValueError(
+                f"fault[{late[0]}].time: expected a time within the run (< duration "
+                f"{self.duration:g} s), got {self.fault[late[0]].time!r}"
+            )
+        if unc.fault is not None and unc.fault.time[1] >= self.duration:
+            raise ValueError(
+                f"uncertainty.fault.time: expected times within the run (< duration "
+                f"{self.duration:g} s), got {unc.fault.time!r}"
+            )
         return self
 
     @model_validator(mode="after")
