@@ -106,3 +106,25 @@ def test_the_monte_carlo_summary_has_no_palette_of_its_own():
     from rovtrack.montecarlo import summary
 
     assert not hasattr(summary, "_PALETTE") and not hasattr(summary, "_OTHER")
+
+
+def test_plot_of_a_time_series_with_an_infinity_is_one_line(tmp_path):
+    """A time series rovtrack wrote holds finite numbers only (a diverged run is never written):
+    an infinity is a damaged or foreign file, named with its column and row, exit 2 and no
+    figures, not a matplotlib traceback."""
+    import numpy as np
+    import pandas as pd
+    from typer.testing import CliRunner
+
+    from rovtrack.cli import app
+
+    run = tmp_path / "run"
+    assert CliRunner().invoke(app, ["run", "scenario-a", "--out", str(run)]).exit_code == 0
+    frame = pd.read_parquet(run / "timeseries.parquet")
+    frame.loc[5, "u_1"] = np.inf
+    frame.to_parquet(run / "timeseries.parquet")
+    result = CliRunner().invoke(app, ["plot", str(run)])
+    assert result.exit_code == 2, result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "'u_1'" in lines[0] and "row 5" in lines[0], lines
+    assert not (run / "figures").exists()

@@ -227,7 +227,23 @@ def read_run(run_dir: Path) -> tuple[SimResult, dict[str, Any]]:
         ) from None
     if result.eta is None or result.t.size == 0:
         raise RunDirectoryError(f"{run_dir}: {ts.name} is damaged or incomplete (no rows)")
+    _check_finite(frame, run_dir / ts.name)
     return result, info
+
+
+def _check_finite(frame, path: Path) -> None:
+    """A run rovtrack wrote holds only finite numbers (a diverged run is never written): a
+    NaN or infinity is a damaged or foreign file, named with its column and row."""
+    import numpy as np
+
+    values = frame.select_dtypes(include="number")
+    bad = ~np.isfinite(values.to_numpy(dtype=float))
+    if bad.any():
+        row, col = np.argwhere(bad)[0]
+        raise RunDirectoryError(
+            f"{path}: column {values.columns[col]!r} holds a non-finite value at row {row} "
+            f"({float(values.iat[row, col])!r}): not a time series rovtrack writes"
+        )
 
 
 def read_metrics(run_dir: Path) -> dict[str, Any]:
