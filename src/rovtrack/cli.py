@@ -18,10 +18,8 @@ import typer
 from .commands.reproduce import reproduce
 from .commands.run import check, run, scenarios, vehicle
 from .console import (
-    EXIT_BAD_INPUT,
     EXIT_INTERRUPTED,
     OneLineErrors,
-    err,
     interrupted_note,
     out,
     report_compilation,
@@ -75,15 +73,9 @@ register_benchmark(app)
 
 
 def main() -> None:
-    """Console-script entry point.
-
-    An operating-system error no command turned into a typed error (e.g. a file name too long
-    for the system) is still one line: exit 2 for a path that cannot be used, 1 otherwise.
-    """
-    import errno
-
-    from .errors import one_line
-
+    """Console-script entry point (every error one line: :class:`~rovtrack.console.OneLineErrors`;
+    an operating-system error no command turned into a typed error, e.g. a file name too long
+    for the system, is exit 2 for a path that cannot be used, 1 otherwise)."""
     try:
         show_warnings_as_notes()
         report_compilation()
@@ -91,16 +83,6 @@ def main() -> None:
     except KeyboardInterrupt:  # before click's context exists (in it, OneLineErrors says so)
         interrupted_note("interrupted (Ctrl-C)")
         sys.exit(EXIT_INTERRUPTED)
-    except OSError as exc:
-        where = f": {exc.filename}" if exc.filename else ""
-        err.print(
-            one_line(f"rovtrack: error: {exc.strerror or exc}{where}"),
-            markup=False,
-            highlight=False,
-            soft_wrap=True,
-        )
-        bad_path = {errno.ENAMETOOLONG, errno.ENOTDIR, errno.EISDIR, errno.ELOOP, errno.ENOENT}
-        sys.exit(EXIT_BAD_INPUT if exc.errno in bad_path else 1)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -8,6 +8,7 @@ diverged; 1 any other error. Lines never wrap, at any terminal width.
 from __future__ import annotations
 
 import atexit
+import errno
 import sys
 import warnings
 from contextlib import contextmanager
@@ -93,12 +94,18 @@ class OneLineErrors(TyperGroup):
         except ClickException as exc:
             err.print(one_line(f"rovtrack: error: {exc.format_message()}"), **_PLAIN)
             sys.exit(exc.exit_code)
+        except OSError as exc:  # one no command turned into a typed error (a name too long)
+            where = f": {exc.filename}" if exc.filename else ""
+            err.print(one_line(f"rovtrack: error: {exc.strerror or exc}{where}"), **_PLAIN)
+            sys.exit(EXIT_BAD_INPUT if exc.errno in _BAD_PATH else 1)
         if status == EXIT_INTERRUPTED and not _INTERRUPT_NOTED:  # outside every errors() block
             interrupted_note("interrupted (Ctrl-C)")
         sys.exit(status if isinstance(status, int) else 0)
 
 
 _PLAIN = {"markup": False, "highlight": False, "soft_wrap": True}
+#: Operating-system errors that mean "a path that cannot be used": bad input, exit status 2.
+_BAD_PATH = {errno.ENAMETOOLONG, errno.ENOTDIR, errno.EISDIR, errno.ELOOP, errno.ENOENT}
 
 
 def usage(message: str, command: str | None = None) -> None:
