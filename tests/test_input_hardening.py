@@ -163,19 +163,20 @@ def _python_calls(fn) -> int:
     return calls
 
 
-def test_long_name_is_printed_in_linear_time(tmp_path):
-    """A 1 MB name is printed on one line, and the Python work does not grow with its length
-    (wrapping or measuring it character by character in Python would double the calls)."""
+def test_an_overlong_name_is_refused_in_linear_time(tmp_path):
+    """A name of 1 MB (it names output directories) is refused at once, exit 2, one short line,
+    and the Python work does not grow with its length (its echo in the message is cut)."""
 
     def check(n: int):
         name = "n" * n
         file = write(tmp_path, SHORT_B.replace('name = "scenario-b"', f'name = "{name}"'))
         result = CliRunner().invoke(app, ["check", str(file)])
-        assert result.exit_code == 0
-        assert result.stdout.count("\n") == 1  # one line, not wrapped
-        assert name in result.stdout
+        assert result.exit_code == (0 if n <= 128 else 2), result.output[:300]
+        line = (result.stdout if n <= 128 else result.stderr).strip()
+        assert line.count("\n") == 0 and len(line) < 1000, line[:300]
 
     check(10)  # warm every cache first
+    check(128)
     short = _python_calls(lambda: check(500_000))
     long = _python_calls(lambda: check(1_000_000))
     assert long < 1.2 * short + 1000, (short, long)
