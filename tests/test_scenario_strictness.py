@@ -121,3 +121,8 @@ def test_redistributed_allocation_on_too_many_thrusters_is_refused_at_load(tmp_p
         rest='[allocation]\nkind = "redistributed"',
     )
     refused_by_check_and_run(path, "allocation.kind", "at most 12 thrusters")
+
+
+def test_a_pid_bandwidth_whose_gains_overflow_is_refused(tmp_path):
+    path = scenario(tmp_path, rest='[controller]\nkind = "pid"\nbandwidth = 1e300')
+    refused_by_check_and_run(path, "controller.bandwidth", "less than or equal to 1000")

@@ -194,6 +194,13 @@ class OpenLoopController(StrictModel):
         return {}
 
 
+#: The PID rule's largest bandwidth (rad/s) and damping ratio: far beyond what thrusters follow
+#: (a few rad/s), and small enough that the rule's gains (``bandwidth^2`` times the inertia)
+#: stay finite.
+MAX_PID_BANDWIDTH = 1.0e3
+MAX_PID_DAMPING = 1.0e3
+
+
 class PIDController(StrictModel):
     """``kind = "pid" | "ndo-pid" | "fl-pid"`` (``control/pid.py``): ``kp``, ``ki``, ``kd`` (a
     number or 4; default from ``bandwidth`` (rad/s) and ``damping`` by the stated rule), ``K``
@@ -204,8 +211,8 @@ class PIDController(StrictModel):
     kp: Gain | None = None
     ki: Gain | None = None
     kd: Gain | None = None
-    bandwidth: PositiveNumber | None = None
-    damping: PositiveNumber | None = None
+    bandwidth: Annotated[PositiveNumber, Field(le=MAX_PID_BANDWIDTH)] | None = None
+    damping: Annotated[PositiveNumber, Field(le=MAX_PID_DAMPING)] | None = None
     K: Gain | None = None
     anti_windup: Literal["conditional", "none"] | None = None
 
