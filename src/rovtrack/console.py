@@ -129,6 +129,20 @@ def note(message: str) -> None:
     err.print(f"rovtrack: note: {message}", markup=False, highlight=False, soft_wrap=True)
 
 
+def progress_bar(console: Console | None = None):
+    """The commands' progress display on stderr: description, bar, done/total, elapsed time."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    return Progress(
+        TextColumn("[progress.description]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=console or err,
+        transient=False,
+    )
+
+
 COMPILING = "compiling the engine (first run only) …"
 
 

@@ -8,11 +8,11 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.progress import Progress
 from rich.table import Table
 
 from ..axes import AXES
-from ..console import check_choice, err, errors, out
+from ..console import check_choice, err, errors, out, progress_bar
 from ..paper import DIFFERENCES, PAPER_RMSE, PAPER_SCENARIOS
 from .options import TIMESERIES_FORMATS, EngineOpt, FormatOpt, engine_names
 
@@ -104,17 +104,6 @@ def comparisons(
             )
         )
     return plans
-
-
-def _progress() -> Progress:
-    return Progress(
-        TextColumn("[progress.description]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=err,
-        transient=False,
-    )
 
 
 def _simulate(plans, pairs, engine, timeseries_format, progress: Progress) -> list[dict]:
@@ -232,7 +221,7 @@ def reproduce(
         from ..report.workers import start_workers_early
 
         start_workers_early()
-    with errors(), _progress() as progress:
+    with errors(), progress_bar() as progress:
         tables = _simulate(plans, pairs, engine, timeseries_format, progress)
         study = None
         if realistic:

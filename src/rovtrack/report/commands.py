@@ -12,8 +12,8 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+from ..console import progress_bar
 from ..errors import RovtrackError, one_line
 from ..store.storage import RunDirectoryError
 
@@ -42,17 +42,6 @@ def _check_vector(console: Console, vector: str) -> None:
         )
 
 
-def _progress(console: Console) -> Progress:
-    return Progress(
-        TextColumn("[progress.description]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=console,
-        transient=False,
-    )
-
-
 def _drawing(jobs_total: int) -> str:
     """What the figure step is doing, e.g. ``drawing 12 figures in 2 processes``."""
     from .workers import figure_workers
@@ -70,7 +59,7 @@ def _draw(console: Console, jobs_total: int, what: str, write):
     """
     if not console.is_terminal:
         console.print(f"rovtrack: {what} …", markup=False, highlight=False, soft_wrap=True)
-    with _progress(console) as progress:
+    with progress_bar(console) as progress:
         task = progress.add_task(what, total=jobs_total)
 
         def on_figure(fig) -> None:
