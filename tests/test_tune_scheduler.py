@@ -11,13 +11,12 @@ import textwrap
 from dataclasses import replace
 
 import pytest
-from optuna.trial import TrialState
 from typer.testing import CliRunner
 
 from oracle import toy_objective as toy
 from rovtrack.cli import app
 from rovtrack.scenario import load_scenario
-from rovtrack.tuning.study import STUDY_NAME, TuningError, TuningPlan, open_study, run_tuning
+from rovtrack.tuning.study import TuningError, TuningPlan, open_study, run_tuning
 
 
 @pytest.fixture(scope="module")
@@ -217,17 +216,18 @@ def test_ctrl_c_on_tune_is_exit_130_and_resume_finishes_the_trials_in_flight(sce
     )
 
     def complete() -> int:
-        # load, never create: opening with open_study(resume=True) while the child is creating
-        # its study would create it first and make the child's creation fail
-        import optuna
+        # read-only, never create: Optuna's storage creates its tables when it connects, and
+        # two processes creating them at once make the child's create_study fail
+        import sqlite3
 
-        if not (out / "study.db").exists():  # connecting would create an empty file
+        db = out / "study.db"
+        if not db.exists():
             return 0
         try:
-            storage = f"sqlite:///{out / 'study.db'}"
-            study = optuna.load_study(study_name=STUDY_NAME, storage=storage)
-            return len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
-        except Exception:  # not created yet
+            with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as c:
+                (n,) = c.execute("SELECT COUNT(*) FROM trials WHERE state = 'COMPLETE'").fetchone()
+            return n
+        except sqlite3.Error:  # not created yet, or being created
             return 0
 
     deadline = time.monotonic() + 300  # a bound for a loaded machine, not a timing check
