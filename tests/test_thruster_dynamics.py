@@ -159,3 +159,55 @@ def test_a_thrust_curve_that_falls_is_refused(write_scenario):
     bad = CURVE.format(resolution=0.0, scale=1.0).replace("15.0, 51.0", "15.0, 10.0")
     with pytest.raises(ScenarioError, match=r"actuators\.thrust_curve.*never decrease"):
         load_scenario(write_scenario(OPEN.format(duration=1.0, u=[0.0] * 8, actuators=bad)))
+
+
+def _respond_once(dynamics, u, start, dt=0.01):
+    """One step of the ``respond`` law for 1 thruster on 1 DoF (allocation block of zeros)."""
+    from rovtrack.actuators.configuration import dynamics_offset
+    from rovtrack.actuators.dynamics import respond
+
+    p = np.concatenate([np.zeros(dynamics_offset(1, 1)), dynamics.pack()])
+    state, force, now = np.array([start]), np.zeros(1), np.zeros(1)
+    respond(p, 1, 1, dt, np.array([u]), state, force, now)
+    return state[0], force[0]
+
+
+@pytest.mark.parametrize("time_constant", [1e13, 1e15, 1e300])
+def test_a_huge_time_constant_barely_moves_the_thruster(time_constant):
+    """A lag of 1e13-1e15 s is a thruster that barely moves, not one without lag: the mean
+    thrust over the step is u (dt / 2T) to first order (``1 - exp(-x)`` gave 0 there, which
+    made the mean jump to u)."""
+    from rovtrack.actuators.dynamics import ThrusterDynamics
+
+    dt, u = 0.01, 100.0
+    end, mean = _respond_once(ThrusterDynamics.create(1, time_constant=time_constant), u, 0.0, dt)
+    x = dt / time_constant
+    assert end == pytest.approx(-u * np.expm1(-x), rel=1e-12)  # u (1 - e^-x): it barely moves
+    assert mean == pytest.approx(u * x / 2, rel=1e-9)  # the mean of that ramp, to first order
+    assert 0.0 <= mean < 1e-9 * u
+
+
+def test_an_ordinary_lag_is_unchanged_by_the_small_step_branch():
+    from rovtrack.actuators.dynamics import ThrusterDynamics
+
+    dt, u, T = 0.01, 100.0, 0.05
+    end, mean = _respond_once(ThrusterDynamics.create(1, time_constant=T), u, 0.0, dt)
+    decay = np.exp(-dt / T)
+    assert end == u + (0.0 - u) * decay  # the law's own formula, to the bit
+    assert mean == u + (0.0 - u) * (T / dt) * (1.0 - decay)
+
+
+@pytest.mark.parametrize("resolution", [1e-17, 1e-30])
+def test_a_fine_command_resolution_never_reverses_the_thrust(resolution):
+    """A command quantum so fine that command / resolution exceeds 2^63 (an int64 in numba's
+    math.floor, which wrapped to a negative command) delivers the curve's thrust, same sign."""
+    from rovtrack.actuators.configuration import dynamics_offset
+    from rovtrack.actuators.dynamics import ThrustCurve, ThrusterDynamics, curve_thrust
+
+    curve = ThrustCurve((1100.0, 1500.0, 1900.0), (-40.0, 0.0, 40.0), resolution, 1.0)
+    dynamics = ThrusterDynamics.create(1, curve=curve)
+    p = np.concatenate([np.zeros(dynamics_offset(1, 1)), dynamics.pack()])
+    start = dynamics_offset(1, 1) + len(dynamics.pack()) - len(curve.pack())
+    for asked in (20.0, -20.0, 39.0):
+        delivered = curve_thrust(p, start, asked)
+        assert np.sign(delivered) == np.sign(asked) and delivered == pytest.approx(asked)

@@ -74,8 +74,8 @@ def curve_thrust(p, c, u):
             i += 1
         lo, hi = p[thr + i], p[thr + i + 1]
         command = p[cmd + i] + (u - lo) / (hi - lo) * (p[cmd + i + 1] - p[cmd + i])
-    if resolution > 0.0:
-        command = math.floor(command / resolution + 0.5) * resolution
+    if resolution > 0.0:  # a float floor: math.floor is an int64 in numba, and wraps
+        command = np.floor(command / resolution + 0.5) * resolution
         command = min(max(command, p[cmd]), p[cmd + k - 1])
     i = 0
     while i < k - 2 and p[cmd + i + 1] < command:
@@ -83,6 +83,11 @@ def curve_thrust(p, c, u):
     x0, x1 = p[cmd + i], p[cmd + i + 1]
     f = (command - x0) / (x1 - x0)
     return scale * (p[thr + i] + f * (p[thr + i + 1] - p[thr + i]))
+
+
+#: Below this ``dt / T`` the lag uses ``expm1`` and a series (``1 - exp(-x)`` has lost 10
+#: of its 16 digits); above it, the closed form as it always was.
+SMALL_STEP_RATIO = 1e-6
 
 
 @law(inline="llvm")
@@ -115,10 +120,17 @@ def respond(p, m, n, dt, u, state, force, now):
             target = curve_thrust(p, curve, target)
         start = state[j]
         now[j] = start if (T > 0.0 or R > 0.0) else target
-        if T > 0.0:
-            decay = math.exp(-dt / T)
+        x = dt / T if T > 0.0 else 0.0
+        if T > 0.0 and x > SMALL_STEP_RATIO:
+            decay = math.exp(-x)
             end = target + (start - target) * decay
             mean = target + (start - target) * (T / dt) * (1.0 - decay)
+        elif T > 0.0:  # a lag far slower than the step: the thruster barely moves
+            # 1 - exp(-x) has lost its digits here (a T of 1e15 s gave 0: no lag at all), so
+            # the end moves by the exact -expm1(-x) of the way, and the mean by the series of
+            # its share 1 - (1 - e^-x) / x = x/2 - x^2/6 + x^3/24 - ...
+            end = start + (target - start) * -math.expm1(-x)
+            mean = start + (target - start) * (x * (0.5 - x * (1.0 / 6.0 - x / 24.0)))
         else:
             end = target
             mean = target
