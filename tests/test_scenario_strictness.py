@@ -5,10 +5,12 @@ and from ``run`` (one validation path), naming the key the file wrote."""
 from __future__ import annotations
 
 import shutil
-import subprocess
-import sys
 import time
 from importlib import resources
+
+from typer.testing import CliRunner
+
+from rovtrack.cli import app
 
 PRESETS = resources.files("rovtrack.vehicle.presets")
 
@@ -29,17 +31,11 @@ def scenario(tmp_path, name="strict", vehicle="", rest="", file="s.toml"):
     return path
 
 
-def rovtrack(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "rovtrack.cli", *args], capture_output=True, text=True, timeout=300
-    )
-
-
 def refused_by_check_and_run(path, key: str, *words: str) -> None:
     for args in (("check", str(path)), ("run", str(path), "--out", str(path.parent / "out"))):
-        done = rovtrack(*args)
+        done = CliRunner().invoke(app, list(args))
         lines = done.stderr.strip().splitlines()
-        assert done.returncode == 2, (args, done.stderr[-2000:])
+        assert done.exit_code == 2, (args, done.stderr[-2000:])
         assert len(lines) == 1 and lines[0].startswith("rovtrack: error: "), (args, lines)
         assert f": {key}: " in lines[0], (key, lines[0][:300])
         for word in words:
