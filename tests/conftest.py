@@ -56,6 +56,9 @@ typer.testing._get_command = _built_once(typer.testing._get_command)
 #: - test_realism (~9-25 s): `reproduce --realistic` and the paired realism study.
 #: - test_input_hardening (~9-17 s): the CLI in subprocesses (paths the system rejects, narrow
 #:   terminals).
+#: - test_coldstart (~25 s): cold compiles in fresh processes with an empty numba cache,
+#:   interrupted by SIGINT at several moments (the oracle is the cold start itself).
+#: - test_report_drawing (~20 s): figures drawn at several pixel widths and in workers.
 #: - test_engines, test_allocation_redistributed (~3-11 s): full 160 s paper runs, engine
 #:   against engine, bit for bit (short runs would not reach the saturation and switching
 #:   they test); with an empty numba cache these compile the engine first.
@@ -64,6 +67,8 @@ SLOW_FIRST = (
     "test_report.py",
     "test_benchmark_ablation.py",
     "test_tuning.py",
+    "test_coldstart.py",
+    "test_report_drawing.py",
     "test_montecarlo.py",
     "test_campaign_hardening.py",
     "test_rundir.py",
