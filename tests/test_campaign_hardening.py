@@ -314,3 +314,29 @@ def test_kill_9_then_resume_loses_no_row(tmp_path):
         done.results.iloc[:8].reset_index(drop=True), fresh, check_exact=True
     )
     assert not list((out / "chunks").glob(".*tmp"))
+
+
+def test_a_ctrl_c_between_a_chunk_and_its_sidecar_waits_for_both(tmp_path, monkeypatch):
+    """A Ctrl-C that arrives once the chunk file is written but before its checksum sidecar is
+    held until both are on disk: a finished chunk is never left unverifiable (it was redone)."""
+    import os
+
+    from rovtrack.montecarlo import table
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)  # as in a command
+    real = table._atomic
+
+    def atomic_then_ctrl_c(path, write):
+        real(path, write)
+        if path.suffix == ".parquet":
+            os.kill(os.getpid(), signal.SIGINT)
+
+    monkeypatch.setattr(table, "_atomic", atomic_then_ctrl_c)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            table.write_chunk(tmp_path, 0, pd.DataFrame({"a": [1.0, 2.0]}), "campaign-key")
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    check = table.read_checksum(tmp_path, 0)
+    assert check is not None and check["rows"] == 2 and check["campaign"] == "campaign-key"
+    assert table.read_chunk(tmp_path, 0, 2, "campaign-key")["a"].tolist() == [1.0, 2.0]

@@ -29,7 +29,7 @@ import pandas as pd
 
 from ..axes import AXES
 from ..errors import RovtrackError
-from ..store.storage import _atomic, write_json
+from ..store.storage import _atomic, ctrl_c_deferred, write_json
 
 MANIFEST = "campaign.json"
 CHUNKS = "chunks"
@@ -133,19 +133,20 @@ def write_chunk(
         frame.to_parquet(tmp, index=False)
         digest["sha256"] = hashlib.sha256(tmp.read_bytes()).hexdigest()
 
-    _atomic(path, write)
-    write_json(
-        checksum_path(out_dir, chunk),
-        {
-            "format": CHUNK_FORMAT,
-            "chunk": chunk,
-            "file": path.name,
-            "rows": len(frame),
-            "sha256": digest["sha256"],
-            "campaign": campaign,
-            **extra,
-        },
-    )
+    with ctrl_c_deferred():  # the chunk and its sidecar, both or neither (a Ctrl-C waits)
+        _atomic(path, write)
+        write_json(
+            checksum_path(out_dir, chunk),
+            {
+                "format": CHUNK_FORMAT,
+                "chunk": chunk,
+                "file": path.name,
+                "rows": len(frame),
+                "sha256": digest["sha256"],
+                "campaign": campaign,
+                **extra,
+            },
+        )
     return path
 
 

@@ -13,6 +13,7 @@ import os
 import re
 import tempfile
 from collections.abc import Callable
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -73,6 +74,32 @@ def stale_temporaries(folder: Path) -> list[Path]:
         if age > UNOWNED_STALE_AGE:
             stale.append(Path(folder) / name)
     return stale
+
+
+@contextmanager
+def ctrl_c_deferred():
+    """Hold Ctrl-C back while the block runs (in the main thread), and deliver it at its end.
+
+    For writes that belong together (a chunk and its checksum sidecar): a ``KeyboardInterrupt``
+    between the two left a finished chunk that ``--resume`` could not verify and computed
+    again. The block should be short (the writes, not the computation).
+    """
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread() or (
+        signal.getsignal(signal.SIGINT) is not signal.default_int_handler
+    ):
+        yield
+        return
+    pending: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: pending.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if pending:
+        raise KeyboardInterrupt
 
 
 def _atomic(path: Path, write: Callable[[Path], None]) -> None:
