@@ -27,6 +27,7 @@ MODULES = [
     "rovtrack.vehicle.dof4",
     "rovtrack.vehicle.dof6",
     "rovtrack.ocean.currents",
+    "rovtrack.metrics",
     "rovtrack.ocean.sensors",
     "rovtrack.ocean.faults",
     "rovtrack.actuators.configuration",

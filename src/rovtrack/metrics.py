@@ -15,19 +15,25 @@ from typing import Any
 import numpy as np
 
 from ._jit import law
+from ._shapes import Block
 from .axes import AXES, axes_of
 
 #: The 4-DoF (and controlled) axes, :data:`rovtrack.axes.AXES` (the one axis table).
 AXES_4DOF = AXES
 
-#: Layout of a run's metric accumulators: Σe, Σe², max|e| (6 each), Σ(tau_hat - tau_L)² (4),
-#: Σ|u|, then per thruster the total variation, the saturated count and the previous thrust.
-A_SUM_E, A_SUM_E2, A_MAX_E, A_OBS_E2, A_EFFORT, A_THRUSTERS = 0, 6, 12, 18, 22, 23
+#: A run's metric accumulators, their fixed part: Σe, Σe², max|e| (6 each: up to 6 DoF),
+#: Σ(tau_hat - tau_L)² (4, the observed axes), Σ|u|; then (:data:`A_THRUSTERS` on) per
+#: thruster the total variation, the saturated count and the previous thrust (3 m).
+ACCUMULATORS = Block("A_", ("sum_e", 6), ("sum_e2", 6), ("max_e", 6), ("obs_e2", 4), ("effort", 1))
+A_SUM_E, A_SUM_E2, A_MAX_E, A_OBS_E2, A_EFFORT = ACCUMULATORS.offsets
+A_THRUSTERS = ACCUMULATORS.size
+#: Floats per thruster after :data:`A_THRUSTERS`: total variation, saturated count, last thrust.
+PER_THRUSTER = 3
 
 
 def accumulator_size(m: int) -> int:
     """Floats of the metric accumulators of a run with ``m`` thrusters."""
-    return A_THRUSTERS + 3 * m
+    return A_THRUSTERS + PER_THRUSTER * m
 
 
 @law(inline="llvm")

@@ -32,10 +32,11 @@ CONSTANT_TAG = DISTURBANCES.tag("constant")
 BODY_FRAME, INERTIAL_FRAME = 0, 1
 #: ``frame`` of a disturbance -> its packed flag; any other value is an error.
 FRAMES: dict[str, int] = {"body": BODY_FRAME, "inertial": INERTIAL_FRAME}
-#: Floats per packed disturbance (the cable's 3 x 7 coefficients and moment arm is the largest).
-BLOCK_SIZE = 22
+#: Floats per packed disturbance: the largest kind's, the cable's 3 x 7 coefficients and its
+#: moment arm.
+BLOCK_SIZE = 3 * len(CABLE_TERMS) + 1
 #: Floats of a sinusoid's memo: the time and the force (up to 6 axes).
-MEMO_SIZE = 7
+MEMO_SIZE = 1 + 6
 
 
 @runtime_checkable

@@ -25,7 +25,7 @@ from ..actuators.configuration import dynamics_offset
 from ..actuators.dynamics import D_FLAG
 from ..control import pid, sliding
 from ..control.sliding import DSMC_TAG, NDO_STDSMC_TAG, STDSMC_TAG
-from ..metrics import A_THRUSTERS
+from ..metrics import accumulator_size
 from ..ocean import currents, faults, sensors
 from ..vehicle import dof6
 
@@ -336,7 +336,7 @@ def workspace(packed: PackedBatch, memo_size: int) -> Workspace:
         np.zeros((runs, N_X, X_WIDTH)),
         np.zeros((runs, N_T, m)),
         np.full((runs, q, memo_size), np.nan),
-        np.zeros((runs, A_THRUSTERS + 3 * m)),
+        np.zeros((runs, accumulator_size(m))),
         packed.state.copy(),
         np.zeros((runs, ring, sensors.RING_WIDTH)),
     )
