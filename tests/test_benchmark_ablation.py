@@ -184,3 +184,16 @@ def test_a_benchmark_on_a_local_scheduler_gives_the_same_numbers(tmp_path):
             b.filter(regex="^(number|value|params_)"),
             check_exact=True,
         )
+
+
+@pytest.mark.parametrize("damage", ["[1, 2]", '{"controllers": {}}', '{"scenario": "x"}'])
+def test_report_on_a_benchmark_json_of_the_wrong_shape_is_one_line(bench, tmp_path, damage):
+    """Valid JSON that is not what `rovtrack benchmark` writes: one line naming the file."""
+    source, _ = bench
+    out = tmp_path / "damaged"
+    shutil.copytree(source, out)
+    (out / "benchmark.json").write_text(damage, encoding="utf-8")
+    result = CliRunner().invoke(app, ["report", str(out)])
+    assert result.exit_code == 2, result.output
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and "benchmark.json: damaged" in lines[0], lines

@@ -31,6 +31,17 @@ def is_benchmark_dir(path: Path) -> bool:
         return False
 
 
+#: The keys of ``benchmark.json`` the report reads.
+_BENCHMARK_KEYS = (
+    "controllers",
+    "training_plants",
+    "held_out_plants",
+    "trials",
+    "seed",
+    "scenario",
+)
+
+
 def _load(out_dir: Path) -> tuple[dict[str, Any], Any]:
     from ..tuning.ablation import HELDOUT_CSV, read_heldout
 
@@ -38,6 +49,12 @@ def _load(out_dir: Path) -> tuple[dict[str, Any], Any]:
         table = json.loads((out_dir / "benchmark.json").read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
         raise RunDirectoryError(f"{out_dir / 'benchmark.json'}: cannot be read ({exc})") from None
+    missing = [k for k in _BENCHMARK_KEYS if k not in table] if isinstance(table, dict) else ["all"]
+    if missing or not isinstance(table["controllers"], dict):
+        raise RunDirectoryError(
+            f"{out_dir / 'benchmark.json'}: damaged (not what `rovtrack benchmark` writes: "
+            f"{'missing ' + ', '.join(missing) if missing else 'controllers is not a table'})"
+        )
     try:
         frame = read_heldout(out_dir)
     except FileNotFoundError:
