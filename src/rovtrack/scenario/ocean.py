@@ -239,3 +239,48 @@ class ActuatorRandomization(StrictModel):
 
 
 FaultAwareness = Literal["unaware", "aware"]
+
+
+# -- Thruster dynamics ------------------------------------------------------------------------
+def _per_thruster(value: Any) -> float | list[float]:
+    values = value if isinstance(value, list) else [value]
+    for v in values:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (0.0 <= v < 1e300):
+            raise ValueError(f"expected a number >= 0 or a list of them, got {short_repr(value)}")
+    return [float(v) for v in values] if isinstance(value, list) else float(value)
+
+
+#: A value >= 0 for every thruster, or a list with one per thruster.
+PerThruster = Annotated[Any, AfterValidator(_per_thruster)]
+
+
+class ThrustCurveSection(StrictModel):
+    """``[actuators.thrust_curve]``: thrust (N) against command (``rovtrack.actuators.dynamics.
+    ThrustCurve``): ``command`` strictly increasing, ``thrust`` non-decreasing, the same length
+    (at least 2); ``resolution`` the command quantum (0: continuous); ``scale`` the delivered
+    thrust over the curve's (e.g. 0.86 for a battery below the curve's voltage)."""
+
+    command: Annotated[list[Number], Field(min_length=2, max_length=1000)]
+    thrust: Annotated[list[Number], Field(min_length=2, max_length=1000)]
+    resolution: NonNegative = 0.0
+    scale: Positive = 1.0
+
+    @model_validator(mode="after")
+    def _curve(self) -> ThrustCurveSection:
+        from ..actuators.dynamics import ThrustCurve
+
+        ThrustCurve(tuple(self.command), tuple(self.thrust), self.resolution, self.scale)
+        return self
+
+
+class ActuatorSection(StrictModel):
+    """``[actuators]``: thruster dynamics (an option; without the table thrusters are
+    instantaneous, paper mode). ``time_constant`` (s, first-order lag), ``rate_limit`` (N/s),
+    ``deadband`` (N): one number for all thrusters or a list of one per thruster; 0 switches
+    an effect off (``rovtrack.actuators.dynamics.ThrusterDynamics``); ``thrust_curve``: the
+    thrusters' static curve from command units (:class:`ThrustCurveSection`)."""
+
+    time_constant: PerThruster = 0.0
+    rate_limit: PerThruster = 0.0
+    deadband: PerThruster = 0.0
+    thrust_curve: ThrustCurveSection | None = None

@@ -132,6 +132,60 @@ class StudyLock:
             self._fd = None
 
 
+def open_study(plan, out_dir: Path, resume: bool):
+    """Create ``out_dir/study.db`` (or, with ``resume``, reopen it after checking it is this
+    plan's). Trials left running by a killed process stay as they are (:func:`run_tuning`
+    finishes those whose gains were stored)."""
+    import optuna
+
+    out_dir = Path(out_dir)
+    db = out_dir / DATABASE
+    if db.exists():
+        check_database(db)  # damaged or foreign: refused, never written to
+        if not resume:
+            raise TuningError(f"{out_dir}: holds a study already: use --resume or another --out")
+    elif resume:
+        raise TuningError(f"{out_dir}: no study.db to resume")
+    prepare_out_dir(out_dir)
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    storage = f"sqlite:///{db}"
+    identity = plan.identity()
+    try:
+        study = optuna.create_study(
+            study_name=STUDY_NAME, storage=storage, direction="minimize", load_if_exists=resume
+        )
+    except Exception as exc:  # a damaged or foreign SQLite file
+        raise TuningError(f"{db}: cannot be opened as a study ({type(exc).__name__})") from None
+    stored = study.user_attrs.get("identity")
+    if stored is None and resume:
+        raise StudyStoreError(f"{db}: the study there records no identity; choose another --out")
+    if stored is None:
+        study.set_user_attr("identity", identity)
+    elif stored != identity:
+        changed = differences(stored, identity)
+        old = "" if "vehicle" in stored else " (a study of rovtrack 0.2 records no vehicle)"
+        raise TuningError(
+            f"{out_dir}: cannot resume, the study there differs in: {'; '.join(changed[:6])}"
+            + (f" and {len(changed) - 6} more" if len(changed) > 6 else "")
+            + old
+        )
+    return study, storage
+
+
+def prepare_out_dir(out_dir: Path) -> bool:
+    """Create ``out_dir`` for a study; whether it was created (removed again if the study
+    writes nothing). An existing file, or a path the system refuses, is a one-line error."""
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise TuningError(f"{out_dir}: exists and is not a directory: choose another --out")
+    existed = out_dir.exists()
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise TuningError(f"{out_dir}: cannot be created ({exc.strerror or exc})") from None
+    return not existed
+
+
 def differences(stored: Any, current: Any, path: str = "") -> list[str]:
     """The key paths where two identities differ, each with both values (short), e.g.
     ``files.vehicle.sha256`` or ``plants (study: 16, now: 32)``."""
