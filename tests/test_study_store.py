@@ -240,3 +240,26 @@ def test_an_out_that_is_a_file_is_a_one_line_error(files, tmp_path):
     )
     assert result.exit_code == 2, result.output
     assert blocker.read_text() == "x"
+
+
+def test_a_study_that_cannot_be_written_is_one_line_and_keeps_its_trials(study, monkeypatch):
+    """A full disk while a trial is told: a StudyStoreError naming study.db (the CLI's one line,
+    exit 2), not SQLAlchemy's traceback; the trials told before it are kept."""
+    import optuna
+    import sqlalchemy.exc
+
+    files, out = study
+
+    def full(self, *args, **kwargs):
+        raise sqlalchemy.exc.OperationalError(
+            "INSERT INTO trial_values", {}, sqlite3.OperationalError("database or disk is full")
+        )
+
+    monkeypatch.setattr(optuna.study.Study, "tell", full)
+    with pytest.raises(StudyStoreError, match=r"study\.db: the study could not be written") as e:
+        tune(plan_of(files, trials=5), out, resume=True)
+    assert "disk is full" in str(e.value)
+    monkeypatch.undo()
+    with sqlite3.connect(f"file:{out / 'study.db'}?mode=ro", uri=True) as c:
+        (complete,) = c.execute("SELECT COUNT(*) FROM trials WHERE state = 'COMPLETE'").fetchone()
+    assert complete == 3  # the study's first three trials
