@@ -161,3 +161,14 @@ def test_help_and_version_still_exit_0():
         done = _rovtrack(*args)
         assert done.returncode == 0 and done.stderr == "", args
         assert done.stdout.strip(), args
+
+
+def test_run_line_shows_roll_and_pitch_on_a_6dof_vehicle():
+    """On a 6-DoF vehicle the summary also gives the roll and pitch RMSE (the pitch the paper's
+    controllers leave to hydrostatics was only in metrics.json); 4-DoF lines are unchanged."""
+    from rovtrack.commands.run import rmse_summary
+
+    four = {"x": 0.1, "y": 0.2, "z": 0.3, "psi": 0.4}
+    assert rmse_summary(four) == "RMSE x 0.10000 m, y 0.20000 m, z 0.30000 m, psi 0.40000 rad"
+    six = {**four, "phi": 0.05, "theta": 0.3}
+    assert rmse_summary(six).endswith("psi 0.40000 rad (phi 0.05000 rad, theta 0.30000 rad)")

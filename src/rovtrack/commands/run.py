@@ -68,11 +68,20 @@ def run(
 
                 done = monte_carlo_run(sc, controller, engine, mc_seed, mc_index)
             save_run(done, target, timeseries_format, stage)
-    rmse = done.metrics["rmse"]
-    out.print(
-        f"{sc.name} / {done.controller}: RMSE x {rmse['x']:.5f} m, y {rmse['y']:.5f} m, "
-        f"z {rmse['z']:.5f} m, psi {rmse['psi']:.5f} rad -> {target}"
+    out.print(f"{sc.name} / {done.controller}: {rmse_summary(done.metrics['rmse'])} -> {target}")
+
+
+def rmse_summary(rmse: dict[str, float]) -> str:
+    """``RMSE x … m, y … m, z … m, psi … rad``, and on a 6-DoF vehicle the roll and pitch
+    RMSE after them (``phi``, ``theta``: held at 0 by hydrostatics, not by the controller)."""
+    from ..axes import ROLL_PITCH
+
+    text = (
+        f"RMSE x {rmse['x']:.5f} m, y {rmse['y']:.5f} m, z {rmse['z']:.5f} m, "
+        f"psi {rmse['psi']:.5f} rad"
     )
+    extra = [f"{a} {rmse[a]:.5f} rad" for a in ROLL_PITCH if a in rmse]
+    return text + (f" ({', '.join(extra)})" if extra else "")
 
 
 def check(scenario: ScenarioArg) -> None:
