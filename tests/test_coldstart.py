@@ -84,7 +84,8 @@ def test_interruptible_returns_the_value_and_raises_the_error():
 
 
 def _rovtrack(*args: str) -> list[str]:
-    return [sys.executable, "-c", "from rovtrack.cli import main; main()", *args]
+    code = "import sys; from rovtrack.cli import main; sys.exit(main())"  # as the console script
+    return [sys.executable, "-c", code, *args]
 
 
 def test_ctrl_c_at_any_moment_of_a_cold_start_exits_130_with_one_note(tmp_path):

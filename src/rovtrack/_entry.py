@@ -13,11 +13,12 @@ import sys
 _INTERRUPTED = 130
 
 
-def main() -> None:
-    """Load the command line, then run it (:func:`rovtrack.cli.main`)."""
+def main() -> int | None:
+    """Load the command line, then run it (:func:`rovtrack.cli.main`); the exit status for the
+    console script's ``sys.exit(main())`` when it ends without ``SystemExit``."""
     try:
         from .cli import main as run_command_line
     except KeyboardInterrupt:
         sys.stderr.write("rovtrack: note: interrupted (Ctrl-C)\n")
-        sys.exit(_INTERRUPTED)
-    run_command_line()
+        return _INTERRUPTED
+    return run_command_line()

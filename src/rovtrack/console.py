@@ -9,14 +9,11 @@ from __future__ import annotations
 
 import atexit
 import errno
-import sys
 import warnings
 from contextlib import contextmanager
 
 import typer
 from rich.console import Console
-from typer._click.exceptions import ClickException, UsageError  # typer vendors click
-from typer.core import TyperGroup
 
 from .errors import RovtrackError, ScenarioError, SimulationDiverged, one_line
 
@@ -37,27 +34,20 @@ def errors(interrupted: str = "interrupted"):
     except KeyboardInterrupt:
         interrupted_note(interrupted)
         raise typer.Exit(EXIT_INTERRUPTED) from None
-    except ScenarioError as exc:
-        err.print(f"rovtrack: error: {exc}", markup=False, highlight=False, soft_wrap=True)
-        raise typer.Exit(EXIT_BAD_INPUT) from None
-    except SimulationDiverged as exc:
-        err.print(f"rovtrack: error: {exc}", markup=False, highlight=False, soft_wrap=True)
-        raise typer.Exit(EXIT_DIVERGED) from None
-    except RovtrackError as exc:
-        err.print(f"rovtrack: error: {exc}", markup=False, highlight=False, soft_wrap=True)
-        raise typer.Exit(1) from None
+    except RovtrackError as exc:  # ScenarioError 2, SimulationDiverged 3, any other 1
+        one_line_error(str(exc))
+        raise typer.Exit(_status_of(exc)) from None
+
+
+def _status_of(exc: RovtrackError) -> int:
+    if isinstance(exc, ScenarioError):
+        return EXIT_BAD_INPUT
+    return EXIT_DIVERGED if isinstance(exc, SimulationDiverged) else 1
 
 
 def check_choice(value: str | None, choices, option: str) -> None:
     if value is not None and value not in choices:
-        err.print(
-            f"rovtrack: error: {option}: unknown value {value!r} (expected one of: "
-            f"{', '.join(choices)})",
-            markup=False,
-            highlight=False,
-            soft_wrap=True,
-        )
-        raise typer.Exit(EXIT_BAD_INPUT)
+        fail(f"{option}: unknown value {value!r} (expected one of: {', '.join(choices)})")
 
 
 def fail(message: str, status: int = EXIT_BAD_INPUT):
@@ -65,53 +55,29 @@ def fail(message: str, status: int = EXIT_BAD_INPUT):
     global _INTERRUPT_NOTED
     if status == EXIT_INTERRUPTED:  # the command said what was kept: no second note
         _INTERRUPT_NOTED = True
-    err.print(f"rovtrack: error: {message}", markup=False, highlight=False, soft_wrap=True)
+    one_line_error(message)
     raise typer.Exit(status)
-
-
-class OneLineErrors(TyperGroup):
-    """The ``rovtrack`` app's command group: a usage error is one line, like every other error.
-
-    click prints a usage error (``--runs abc``, a missing option, an unknown one) as the
-    command's usage, a hint and the message on three or more lines; here it is
-    ``rovtrack: error: <message> (rovtrack mc --help)`` on one line, exit status 2. ``--help``
-    and every other exit status are click's.
-    """
-
-    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
-        if not standalone_mode:
-            return super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
-        try:
-            status = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
-        except KeyboardInterrupt:  # outside click's context (typer turns the rest into 130)
-            status = EXIT_INTERRUPTED
-        except typer.Abort:
-            note("aborted")
-            sys.exit(1)
-        except UsageError as exc:
-            usage(exc.format_message(), exc.ctx.command_path if exc.ctx else None)
-            sys.exit(EXIT_BAD_INPUT)
-        except ClickException as exc:
-            err.print(one_line(f"rovtrack: error: {exc.format_message()}"), **_PLAIN)
-            sys.exit(exc.exit_code)
-        except OSError as exc:  # one no command turned into a typed error (a name too long)
-            where = f": {exc.filename}" if exc.filename else ""
-            err.print(one_line(f"rovtrack: error: {exc.strerror or exc}{where}"), **_PLAIN)
-            sys.exit(EXIT_BAD_INPUT if exc.errno in _BAD_PATH else 1)
-        if status == EXIT_INTERRUPTED and not _INTERRUPT_NOTED:  # outside every errors() block
-            interrupted_note("interrupted (Ctrl-C)")
-        sys.exit(status if isinstance(status, int) else 0)
 
 
 _PLAIN = {"markup": False, "highlight": False, "soft_wrap": True}
 #: Operating-system errors that mean "a path that cannot be used": bad input, exit status 2.
-_BAD_PATH = {errno.ENAMETOOLONG, errno.ENOTDIR, errno.EISDIR, errno.ELOOP, errno.ENOENT}
+BAD_PATH_ERRNOS = {errno.ENAMETOOLONG, errno.ENOTDIR, errno.EISDIR, errno.ELOOP, errno.ENOENT}
+
+
+def one_line_error(message: str) -> None:
+    """``rovtrack: error: message`` on stderr, as one line whatever the message holds."""
+    err.print(one_line(f"rovtrack: error: {message}"), **_PLAIN)
+
+
+def interrupted_noted() -> bool:
+    """Whether this command has already said it was interrupted (:func:`interrupted_note`)."""
+    return _INTERRUPT_NOTED
 
 
 def usage(message: str, command: str | None = None) -> None:
     """One line for a usage error: the message, and where to read the command's help."""
     where = f" (see: {command} --help)" if command else ""
-    err.print(one_line(f"rovtrack: error: {' '.join(message.split())}{where}"), **_PLAIN)
+    one_line_error(f"{' '.join(message.split())}{where}")
 
 
 _INTERRUPT_NOTED = False

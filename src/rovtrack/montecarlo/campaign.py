@@ -20,7 +20,7 @@ import pandas as pd
 from ..errors import RovtrackError
 from ..scheduler import check_scheduler as _check_scheduler
 from ..scheduler import dask_session
-from ..store.fingerprint import identity_hash
+from ..store.fingerprint import differences, identity_hash, listed
 from ..store.provenance import provenance
 from ..store.storage import stale_temporaries
 from .plan import CampaignPlan, run_chunk
@@ -54,47 +54,6 @@ class CampaignOutcome:
     chunks_reused: int
     damaged: dict[int, str] = field(default_factory=dict)
     manifest_rebuilt: bool = False
-
-
-_MISSING = object()
-
-
-def _short(value: Any) -> str:
-    from ..validation import short_repr
-
-    return "none" if value is _MISSING or value is None else short_repr(value, 40)
-
-
-def _differences(old: Any, new: Any, name: str = "") -> list[str]:
-    """What differs between two identities, as dotted key paths with both values."""
-    if old == new:
-        return []
-    if isinstance(old, dict) and isinstance(new, dict):
-        out: list[str] = []
-        for key in sorted(set(old) | set(new), key=str):
-            sub = f"{name}.{key}" if name else str(key)
-            a, b = old.get(key, _MISSING), new.get(key, _MISSING)
-            if key == "sha256" and a != b:
-                path = new.get("path") or old.get("path") or name
-                out.append(f"{name or 'content'} (the content of {path} changed)")
-            elif key == "path" and "sha256" in new and old.get("sha256") != new.get("sha256"):
-                continue  # reported with the content
-            else:
-                out += _differences(a, b, sub)
-        return out
-    if isinstance(old, list) and isinstance(new, list) and len(old) == len(new):
-        out = []
-        for i, (a, b) in enumerate(zip(old, new, strict=True)):
-            out += _differences(a, b, f"{name}[{i}]")
-        return out
-    if old is _MISSING:
-        return [f"{name} (not recorded by the campaign, which an older rovtrack started)"]
-    return [f"{name} (campaign: {_short(old)}, now: {_short(new)})"]
-
-
-def _list(items: list[str], limit: int = 6) -> str:
-    more = f", and {len(items) - limit} more" if len(items) > limit else ""
-    return ", ".join(items[:limit]) + more
 
 
 def check_campaign_budget(plan: CampaignPlan, out_dir: Path) -> None:
@@ -172,11 +131,11 @@ def _prepare(plan: CampaignPlan, out_dir: Path, resume: bool):
                 f"{out_dir}: already holds a campaign; pass --resume to continue it, "
                 "or choose another --out"
             )
-        diff = _differences(manifest.get("parameters", {}), identity)
+        diff = differences(manifest.get("parameters", {}), identity, "campaign")
         if diff:
             raise CampaignError(
                 f"{out_dir}: cannot resume, the campaign there has different parameters: "
-                f"{_list(diff)} (see {out_dir / 'campaign.json'})"
+                f"{listed(diff)} (see {out_dir / 'campaign.json'})"
             )
         scan = scan_chunks(out_dir, plan.n_chunks, sizes, key)
         scan.damaged.update(dict.fromkeys(scan.foreign, "belongs to another campaign"))

@@ -73,3 +73,47 @@ def identity_hash(identity: dict[str, Any]) -> str:
     """SHA-256 of a campaign identity (recorded in every chunk's checksum sidecar)."""
     text = json.dumps(identity, sort_keys=True, default=str)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+_MISSING = object()
+
+
+def _short(value: Any) -> str:
+    from ..validation import short_repr
+
+    return "none" if value is _MISSING or value is None else short_repr(value, 40)
+
+
+def differences(old: Any, new: Any, recorder: str, name: str = "") -> list[str]:
+    """What differs between two identities (``old`` as recorded by the ``recorder``, e.g. a
+    ``"campaign"`` or a ``"study"``, and ``new``), as dotted key paths with both values, e.g.
+    ``runs (campaign: 1000, now: 2000)``; a changed file is named by its path."""
+    if old == new:
+        return []
+    if isinstance(old, dict) and isinstance(new, dict):
+        out: list[str] = []
+        for key in sorted(set(old) | set(new), key=str):
+            sub = f"{name}.{key}" if name else str(key)
+            a, b = old.get(key, _MISSING), new.get(key, _MISSING)
+            if key == "sha256" and a != b:
+                path = new.get("path") or old.get("path") or name
+                out.append(f"{name or 'content'} (the content of {path} changed)")
+            elif key == "path" and "sha256" in new and old.get("sha256") != new.get("sha256"):
+                continue  # reported with the content
+            else:
+                out += differences(a, b, recorder, sub)
+        return out
+    if isinstance(old, list) and isinstance(new, list) and len(old) == len(new):
+        out = []
+        for i, (a, b) in enumerate(zip(old, new, strict=True)):
+            out += differences(a, b, recorder, f"{name}[{i}]")
+        return out
+    if old is _MISSING:
+        return [f"{name} (not recorded by the {recorder}, which an older rovtrack started)"]
+    return [f"{name} ({recorder}: {_short(old)}, now: {_short(new)})"]
+
+
+def listed(items: list[str], limit: int = 6) -> str:
+    """The first ``limit`` of ``items``, comma-separated, and how many more."""
+    more = f", and {len(items) - limit} more" if len(items) > limit else ""
+    return ", ".join(items[:limit]) + more

@@ -14,7 +14,8 @@ campaign has (docs/tuning.md, "The study store"):
 - **Fingerprint**: the study's identity (:meth:`TuningPlan.identity
   <rovtrack.tuning.study.TuningPlan.identity>`) includes the resolved vehicle and the SHA-256 of
   every file the scenario reads (:mod:`rovtrack.store.fingerprint`), so ``--resume`` after the
-  vehicle file changed is refused with each difference named (:func:`differences`).
+  vehicle file changed is refused with each difference named
+  (:func:`rovtrack.store.fingerprint.differences`).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import RovtrackError
+from ..store.fingerprint import differences, listed
 
 try:
     import fcntl
@@ -162,12 +164,9 @@ def open_study(plan, out_dir: Path, resume: bool):
     if stored is None:
         study.set_user_attr("identity", identity)
     elif stored != identity:
-        changed = differences(stored, identity)
-        old = "" if "vehicle" in stored else " (a study of rovtrack 0.2 records no vehicle)"
         raise TuningError(
-            f"{out_dir}: cannot resume, the study there differs in: {'; '.join(changed[:6])}"
-            + (f" and {len(changed) - 6} more" if len(changed) > 6 else "")
-            + old
+            f"{out_dir}: cannot resume, the study there differs in: "
+            + listed(differences(stored, identity, "study"))
         )
     return study, storage
 
@@ -184,25 +183,3 @@ def prepare_out_dir(out_dir: Path) -> bool:
     except OSError as exc:
         raise TuningError(f"{out_dir}: cannot be created ({exc.strerror or exc})") from None
     return not existed
-
-
-def differences(stored: Any, current: Any, path: str = "") -> list[str]:
-    """The key paths where two identities differ, each with both values (short), e.g.
-    ``files.vehicle.sha256`` or ``plants (study: 16, now: 32)``."""
-    if isinstance(stored, dict) and isinstance(current, dict):
-        out = []
-        for key in sorted(set(stored) | set(current), key=str):
-            sub = f"{path}.{key}" if path else str(key)
-            if key not in stored:
-                out.append(f"{sub} (not in the study)")
-            elif key not in current:
-                out.append(f"{sub} (only in the study)")
-            else:
-                out += differences(stored[key], current[key], sub)
-        return out
-    if stored == current:
-        return []
-    if isinstance(stored, (dict, list)) or isinstance(current, (dict, list)):
-        return [path]
-    text = f"{path} (study: {stored!r}, now: {current!r})"
-    return [text if len(text) <= 120 else path]
