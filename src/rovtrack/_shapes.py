@@ -95,16 +95,25 @@ class Block:
         return out
 
 
+def _frozen(values: list[int]) -> np.ndarray:
+    """``values`` as a read-only int64 array."""
+    out = np.array(values, dtype=np.int64)
+    out.flags.writeable = False
+    return out
+
+
 class Sized:
     """A block whose field sizes depend on a run: fields ``(name, coefficients)``, each size
     ``c_1 d_1 + ... + c_k d_k + c_0`` in the dimensions ``dims = (d_1, ..., d_k)`` (e.g. a
     vehicle's DoF ``n`` and thruster count ``m``), the fixed part ``c_0`` last.
 
     :attr:`starts` holds, per coefficient, each field's start (and, last, the block's end)
-    as a tuple of ints: a module binds them to constants, and its one-line law evaluates
-    ``start = sum_d starts[d][i] dim_d + starts[-1][i]`` for field index ``i`` (numba freezes
-    the tuples, so a field's start costs a multiply-add per dimension, folded when the index
-    is a constant).
+    as a read-only int64 array: a module binds them to constants, and its one-line law
+    evaluates ``start = sum_d starts[d][i] dim_d + starts[-1][i]`` for field index ``i``.
+    numba freezes a global array into a constant of the machine code, so a field's start costs
+    a multiply-add per dimension, folded when the index is a constant. (Tuples, frozen the
+    same way, cost more: numba compiles an indexing function per tuple and constant index,
+    ~0.05 s each, 80 of them in one cold run.)
     """
 
     def __init__(
@@ -124,7 +133,7 @@ class Sized:
                 raise ValueError(f"field {name!r}: expected {width} counts, got {coefficients}")
             for d in range(width):
                 starts[d].append(starts[d][-1] + int(coefficients[d]))
-        self.starts: tuple[tuple[int, ...], ...] = tuple(tuple(s) for s in starts)
+        self.starts: tuple[np.ndarray, ...] = tuple(_frozen(s) for s in starts)
 
     def constants(self) -> dict[str, int]:
         """``PREFIX + NAME.upper() -> index`` of every field: the names a module must bind."""
@@ -138,7 +147,7 @@ class Sized:
         """Where field ``i`` starts (``i = len(names)``: the block's size) for ``dims``."""
         if len(dims) != len(self.dims):
             raise ValueError(f"expected the dimensions {self.dims}, got {dims}")
-        return sum(s[i] * d for s, d in zip(self.starts, dims, strict=False)) + self.starts[-1][i]
+        return int(sum(s[i] * d for s, d in zip(self.starts, dims, strict=False)) + self.starts[-1][i])
 
     def columns(self, *dims: int) -> dict[str, slice]:
         """``name -> slice`` of every field for ``dims``."""

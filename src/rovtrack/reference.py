@@ -57,9 +57,13 @@ def _segment(p, nk, t):
 
 
 @law
-def reference(tag, p, nk, t, eta_d, rate, accel):
+def reference(tag, p, nk, t, eta_d, rate, accel, paths):
     """``eta_d(t)``, ``eta_d_dot(t)``, ``eta_d_ddot(t)`` (6-DoF poses) of the packed
     trajectory ``p`` into ``eta_d``, ``rate``, ``accel``.
+
+    ``paths``: ``None`` or ``True``, a marker (docs/engine.md, "Compilation"): ``None``
+    promises that ``tag`` is not a parametric path, so their laws are not compiled
+    (:func:`paths_marker` gives it for a tag).
 
     Waypoints: linear between knots (the segment's slope as the rate, zero acceleration), the
     first pose held before the first knot and the last after the last, with zero rate. Paper-a
@@ -67,7 +71,7 @@ def reference(tag, p, nk, t, eta_d, rate, accel):
     here (the acceleration of z_d by the chain rule, within a leg). Circle, helix and
     lawnmower: the parametric paths of ``rovtrack.trajectories`` (docs/spec.md §3.3).
     """
-    if tag == CIRCLE_TAG or tag == HELIX_TAG or tag == LAWNMOWER_TAG:
+    if paths is not None and (tag == CIRCLE_TAG or tag == HELIX_TAG or tag == LAWNMOWER_TAG):
         path_reference(tag, p, t, eta_d, rate, accel)
         return
     o = nk  # the poses follow the times
@@ -113,9 +117,18 @@ def reference(tag, p, nk, t, eta_d, rate, accel):
         raise ValueError("unknown trajectory tag")
 
 
+def paths_marker(tag: int) -> bool | None:
+    """The ``paths`` marker of :func:`reference` for trajectory kind ``tag``."""
+    return True if tag in _PATH_TAGS else None
+
+
+_PATH_TAGS = (CIRCLE_TAG, HELIX_TAG, LAWNMOWER_TAG)
+
+
 @law
-def sample_block(tag, p, nk, steps, dt, out):
-    """Sample :func:`reference` at ``t_k = k dt`` into rows of :data:`ROW`."""
+def sample_block(tag, p, nk, steps, dt, out, paths):
+    """Sample :func:`reference` at ``t_k = k dt`` into rows of :data:`ROW` (``paths``: its
+    marker)."""
     for k in range(steps):
         row = out[k]
         reference(
@@ -126,6 +139,7 @@ def sample_block(tag, p, nk, steps, dt, out):
             row[R_POSE : R_POSE + POSE],
             row[R_RATE : R_RATE + POSE],
             row[R_ACCEL : R_ACCEL + POSE],
+            paths,
         )
 
 
@@ -137,7 +151,8 @@ def sample(trajectory, steps: int, dt: float) -> np.ndarray:
     """
     out = np.zeros((steps, ROW_WIDTH))
     if vars(type(trajectory)).get("TAG", -1) >= 0:  # a built-in kind, matched by exact type
-        sample_block(trajectory.TAG, trajectory.block, trajectory.knots, steps, dt, out)
+        tag = trajectory.TAG
+        sample_block(tag, trajectory.block, trajectory.knots, steps, dt, out, paths_marker(tag))
         return out
     for k in range(steps):
         eta_d, rate = (np.asarray(a, dtype=float) for a in trajectory(k * dt))
@@ -184,7 +199,8 @@ class _Packed:
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The 6-DoF ``eta_d``, ``eta_d_dot`` and ``eta_d_ddot`` at ``t`` (s)."""
         eta_d, rate, accel = np.empty(POSE), np.empty(POSE), np.empty(POSE)
-        reference(self.TAG, self.block, self.knots, float(t), eta_d, rate, accel)
+        tag = self.TAG
+        reference(tag, self.block, self.knots, float(t), eta_d, rate, accel, paths_marker(tag))
         return eta_d, rate, accel
 
 

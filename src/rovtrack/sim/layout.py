@@ -152,13 +152,13 @@ def series_column(i, n, m, c):
 
 def series_columns(n: int, m: int, c: int = CONTROLLED) -> dict[str, slice]:
     """The logged row's columns as ``name -> slice`` (the law's source, run as Python)."""
-    o = [series_column.py_func(i, n, m, c) for i in range(_ROW_END + 1)]
+    o = [int(series_column.py_func(i, n, m, c)) for i in range(_ROW_END + 1)]
     return {name: slice(o[i], o[i + 1]) for i, name in enumerate(SERIES_NAMES)}
 
 
 def series_width(n: int, m: int, c: int = CONTROLLED) -> int:
     """Floats of one logged row."""
-    return series_column.py_func(_ROW_END, n, m, c)
+    return int(series_column.py_func(_ROW_END, n, m, c))
 
 
 class RunModel(NamedTuple):
