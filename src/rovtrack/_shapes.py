@@ -147,7 +147,8 @@ class Sized:
         """Where field ``i`` starts (``i = len(names)``: the block's size) for ``dims``."""
         if len(dims) != len(self.dims):
             raise ValueError(f"expected the dimensions {self.dims}, got {dims}")
-        return int(sum(s[i] * d for s, d in zip(self.starts, dims, strict=False)) + self.starts[-1][i])
+        varying = sum(s[i] * d for s, d in zip(self.starts, dims, strict=False))
+        return int(varying + self.starts[-1][i])
 
     def columns(self, *dims: int) -> dict[str, slice]:
         """``name -> slice`` of every field for ``dims``."""
