@@ -111,6 +111,19 @@ def law(fn=None, *, inline: bool | str = False, **options):
     return njit(**settings)(fn)
 
 
+@law(inline="ir")
+def variable(i):
+    """The integer ``i``, typed as a plain ``int64`` even when it is a constant.
+
+    numba types a constant argument as ``Literal[int]`` and compiles a law once per constant
+    value it is called with; LLVM folds the constant after inlining either way, so passing a
+    constant offset through ``variable`` gives one compilation for all call sites (each costs
+    0.3-1 s of a cold start). A constant that numba must see to prune a branch (a mode, a DoF
+    count) is passed as it is.
+    """
+    return i + 0
+
+
 def law_sources_digest() -> str:
     """SHA-256 over the source of every module in :data:`LAW_MODULES`."""
     digest = hashlib.sha256()

@@ -18,7 +18,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from .._jit import law
+from .._jit import law, variable
 from ..kinds import DISTURBANCES, plant_laws
 from ..kinematics import rotate_transpose, yaw_rotate_transpose
 from ..vehicle import dof4, dof6
@@ -82,9 +82,9 @@ def cable(p, q, n, eta, out):
     """
     X, Y, Z = eta[0], eta[1], eta[2]
     XX, YY, ZZ = X * X, Y * Y, Z * Z
-    fx = _polynomial(p, q, 0, X, Y, Z, XX, YY, ZZ)
-    fy = _polynomial(p, q, 7, X, Y, Z, XX, YY, ZZ)
-    fz = _polynomial(p, q, 14, X, Y, Z, XX, YY, ZZ)
+    fx = _polynomial(p, q, variable(0), X, Y, Z, XX, YY, ZZ)  # one compilation for the three
+    fy = _polynomial(p, q, variable(7), X, Y, Z, XX, YY, ZZ)
+    fz = _polynomial(p, q, variable(14), X, Y, Z, XX, YY, ZZ)
     _into_axes(n, fx, fy, fz, p[q, 21] * (fx + fy + fz), out)
 
 

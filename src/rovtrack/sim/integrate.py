@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from .._jit import law
+from .._jit import law, variable
 from ..kinematics import PITCH_SINGULARITY_MARGIN
 from ..ocean import currents
 from ..vehicle import dof4
@@ -138,8 +138,9 @@ def first_stage(k, ints, sim, plant, kinds, dist, memo, env, x, six, ocean):
     if ocean is not None and env[ENV_CURRENT + currents.C_KIND] != currents.NONE_TAG:
         currents.advance(env[ENV_CURRENT:ENV_SENSORS], sim[F_DT], x[X_CUR0], x[X_CUR1])
     t_k = k * sim[F_DT]
+    state, tau_d, stage = variable(X_ETA), variable(X_TAU_D), variable(0)  # one compilation
     stage_derivative(
-        ints, sim, plant, kinds, dist, memo, env, x, t_k, 0.0, X_ETA, X_TAU_D, 0, six, ocean
+        ints, sim, plant, kinds, dist, memo, env, x, t_k, 0.0, state, tau_d, stage, six, ocean
     )
 
 
@@ -159,8 +160,9 @@ def advance(k, ints, sim, plant, kinds, dist, memo, env, x, six, ocean):
         for i in range(n):
             x[X_SE, i] = x[X_ETA, i] + a * x[X_KE + stage - 1, i]
             x[X_SN, i] = x[X_NU, i] + a * x[X_KN + stage - 1, i]
+        state, tau_d = variable(X_SE), variable(X_TD_STAGE)  # as first_stage's: one compilation
         stage_derivative(
-            ints, sim, plant, kinds, dist, memo, env, x, t_k, a, X_SE, X_TD_STAGE, stage, six, ocean
+            ints, sim, plant, kinds, dist, memo, env, x, t_k, a, state, tau_d, stage, six, ocean
         )
     for i in range(n):
         ke = x[X_KE, i] + 2.0 * x[X_KE + 1, i] + 2.0 * x[X_KE + 2, i] + x[X_KE + 3, i]

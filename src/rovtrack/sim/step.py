@@ -295,8 +295,8 @@ def post_command(
     return record(k, has_estimate, log_every, ref, series, ints, nominal, x, th, acc, six, 4)
 
 
-@law(inline="llvm")
-def post_update(k, ints, sim, plant, kinds, dist, memo, env, x, six, ocean):
-    """After the controller's update: RK4 stages 2-4 of step ``k`` and the new state; ``OK``
-    or the divergence reason of the new state."""
-    return advance(k, ints, sim, plant, kinds, dist, memo, env, x, six, ocean)
+#: After the controller's update: RK4 stages 2-4 of step ``k`` and the new state; ``OK`` or
+#: the divergence reason of the new state (``post_update(k, ints, sim, plant, kinds, dist,
+#: memo, env, x, six, ocean)``). The law itself, not a wrapper around it: a wrapper is one
+#: more compilation unit that optimizes the whole of RK4 again (~1 s of a cold start).
+post_update = advance
