@@ -27,6 +27,8 @@ from pathlib import Path
 
 import numpy as np
 from numba import njit
+from numba.core import config as numba_config
+from numba.core import event
 
 #: Modules (relative to the package) that define laws; their sources key the disk cache.
 LAW_MODULES: tuple[str, ...] = (
@@ -168,6 +170,59 @@ def guard_cache() -> bool:
 
 
 guard_cache()
+
+
+class _ScalarCodegen(event.Listener):
+    """Compile rovtrack's laws without LLVM's loop and SLP vectorizers.
+
+    The laws loop over 4-8 components with trip counts known only at run time (or unrolled
+    once the caller's constant reaches them), where a vector body with its scalar remainder and
+    run-time checks buys nothing: the step took the same time with and without them (measured,
+    docs/engine.md "Compilation"), while they cost ~20 % of LLVM's time at a cold start. The
+    results are the same bits either way (no ``fastmath``: nothing is reassociated).
+
+    numba reads ``config.LOOP_VECTORIZE`` / ``SLP_VECTORIZE`` whenever it builds a pass
+    manager, so they are switched off while one of rovtrack's laws compiles (numba compiles
+    under one lock, one function at a time; the laws it compiles meanwhile, a compiled
+    plugin's among them, nest inside) and put back after it: the user's own numba functions
+    keep numba's defaults. Setting ``NUMBA_LOOP_VECTORIZE`` or ``NUMBA_SLP_VECTORIZE`` in the
+    environment keeps that choice for rovtrack too.
+    """
+
+    _SETTINGS = ("LOOP_VECTORIZE", "SLP_VECTORIZE")
+
+    def __init__(self) -> None:
+        self._depth = 0
+        self._saved: dict[str, object] = {}
+        self._chosen = {name for name in self._SETTINGS if "NUMBA_" + name in os.environ}
+
+    @staticmethod
+    def _ours(ev: event.Event) -> bool:
+        dispatcher = ev.data.get("dispatcher") if isinstance(ev.data, dict) else None
+        module = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
+        return module.split(".")[0] == __name__.split(".")[0]
+
+    def on_start(self, ev: event.Event) -> None:
+        if self._depth == 0 and not self._ours(ev):
+            return
+        if self._depth == 0:
+            for name in self._SETTINGS:
+                if name not in self._chosen:
+                    self._saved[name] = getattr(numba_config, name)
+                    setattr(numba_config, name, 0)
+        self._depth += 1
+
+    def on_end(self, ev: event.Event) -> None:
+        if self._depth == 0:
+            return
+        self._depth -= 1
+        if self._depth == 0:
+            for name, value in self._saved.items():
+                setattr(numba_config, name, value)
+            self._saved.clear()
+
+
+event.register("numba:compile", _ScalarCodegen())
 
 
 @law(inline="ir")

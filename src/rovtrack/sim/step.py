@@ -46,7 +46,7 @@ import math
 
 import numpy as np
 
-from .._jit import law
+from .._jit import law, variable
 from ..actuators.configuration import apply, dynamics_offset, saturate_and_apply
 from ..actuators.dynamics import D_FLAG, respond
 from ..ocean import currents, faults, sensors
@@ -258,7 +258,7 @@ def deliver(k, ints, sim, alloc, env, x, th, ocean):
         apply(alloc, m, n, th[T_FORCE], x[X_TAU_T])
 
 
-@law(inline="llvm")
+@law(inline="ir")
 def post_command(
     mode,
     k,
@@ -285,14 +285,22 @@ def post_command(
 ):
     """After the controller's command (``mode``, ``dispatch.MODE_*``): :func:`actuate`, RK4
     stage 1 of step ``k`` and its records; ``OK`` or the reason the run stops (a non-finite
-    command or force: nothing of the step is recorded then)."""
+    command or force: nothing of the step is recorded then).
+
+    Inlined in numba's IR (it only routes; the laws it calls prune on the markers
+    themselves): one unit less that LLVM optimizes and emits whole, ~2 s of a cold start.
+    The controller's DoF reaches :func:`.record.record` as a plain integer, so that numba
+    compiles it once; LLVM still sees the constant after inlining and unrolls its loops.
+    """
     reason = actuate(mode, k, ints, sim, alloc, table, env, x, th, ocean, redistributing)
     if reason != OK:
         return reason
     first_stage(k, ints, sim, plant, kinds, dist, memo, env, x, six, ocean)
-    if six is not None and ints[I_CTRL_DOF] == 6:  # the DoF as a constant: unrolled loops
-        return record(k, has_estimate, log_every, ref, series, ints, nominal, x, th, acc, six, 6)
-    return record(k, has_estimate, log_every, ref, series, ints, nominal, x, th, acc, six, 4)
+    if six is not None and ints[I_CTRL_DOF] == 6:  # the DoF as a constant to LLVM
+        c = variable(6)
+        return record(k, has_estimate, log_every, ref, series, ints, nominal, x, th, acc, six, c)
+    c = variable(4)
+    return record(k, has_estimate, log_every, ref, series, ints, nominal, x, th, acc, six, c)
 
 
 #: After the controller's update: RK4 stages 2-4 of step ``k`` and the new state; ``OK`` or
