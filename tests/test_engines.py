@@ -458,6 +458,25 @@ def test_batch_metrics_equal_compute_metrics(scenarios):
         assert (metrics["observer_rmse"] is None) == (loop.controller.kind != "ndo-stdsmc")
 
 
+def test_compiled_results_carry_their_metrics(scenarios, six_dof):
+    """The compiled engine's accumulated metrics are exactly compute_metrics of its result
+    (what `rovtrack run` writes, without a second pass over the series); the Python engine
+    and a derived result carry none."""
+    loops = [
+        _loop(scenarios, "scenario-b", "ndo-stdsmc", steps=2000),
+        _loop(scenarios, "scenario-a", "dsmc", steps=2000, disturbance=_mixed_disturbance()),
+    ]
+    six = six_dof.build("ndo-stdsmc")
+    six.steps = 1500
+    for loop in [*loops, six]:
+        result = simulate_compiled(loop)
+        assert result.engine_metrics is not None
+        assert result.engine_metrics == compute_metrics(result)
+        derived = result.controlled()  # itself on 4 DoF; a new result (its x, y, z, psi) on 6
+        assert (derived.engine_metrics is None) == (result.dof == 6)
+        assert simulate(loop).engine_metrics is None
+
+
 def test_other_thruster_count(scenarios):
     """Six thrusters and runs of odd lengths (1, 7, 1333 steps)."""
     from dataclasses import replace

@@ -42,7 +42,9 @@ def run_scenario(
     kind = controller or scenario.controller_kind
     loop = scenario.build(kind, delta=delta)
     result = run_loop(loop, engine)
-    metrics = compute_metrics(result)
+    # the compiled engine's accumulated metrics are compute_metrics(result); reusing them
+    # spares compiling the series' accumulator at a cold start (~1 s)
+    metrics = result.engine_metrics or compute_metrics(result)
     bad = non_finite_metric(metrics)
     if bad is not None:  # a run whose numbers are not numbers is a divergence: nothing written
         raise SimulationDiverged(loop.steps, loop.steps * loop.dt, f"metric {bad} is non-finite")

@@ -154,10 +154,14 @@ def simulate_compiled(loop: ClosedLoop) -> SimResult:
         If the controller is a Python object without a compiled law.
     """
     packed = pack([loop])
-    series, _, reason, step, final = _execute(packed, 1, loop.steps, 1)
+    series, acc, reason, step, final = _execute(packed, 1, loop.steps, 1)
     if reason[0] != OK:
         raise _divergence(loop, int(reason[0]), int(step[0]), final[0])
-    return result_from_series(loop, series[0], bool(getattr(loop.controller, "has_observer", 0)))
+    result = result_from_series(loop, series[0], bool(getattr(loop.controller, "has_observer", 0)))
+    metrics = _metrics_of_runs([loop], packed, acc, reason, step, final)[0]
+    if not metrics.pop("diverged"):  # a non-finite metric: compute_metrics reports it
+        result.engine_metrics = metrics
+    return result
 
 
 #: engine name -> function running a closed loop to a full result.

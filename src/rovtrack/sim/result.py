@@ -53,6 +53,10 @@ class SimResult:
     u_delivered : (n, m) thrusts the thrusters delivered (thruster dynamics, faults), N, or None.
     eta_meas, nu_meas : what the navigation sensors measured (the controller's inputs), or None.
     current : (n, 3) the current's velocity, NED, m/s, or None in still water.
+    engine_metrics : the metrics (:func:`rovtrack.metrics.compute_metrics`'s dict) that the
+        compiled engine accumulated while it ran, the same numbers ``compute_metrics`` gives
+        for this result (the one accumulator law over the same values, tested); None from the
+        Python engine and for results derived from another (a slice, ``controlled()``).
     """
 
     t: np.ndarray
@@ -74,6 +78,7 @@ class SimResult:
     eta_meas: np.ndarray | None = None
     nu_meas: np.ndarray | None = None
     current: np.ndarray | None = None
+    engine_metrics: dict[str, Any] | None = field(default=None, repr=False, compare=False)
 
     @property
     def steps(self) -> int:
