@@ -83,6 +83,22 @@ def identify_command(
             help="oe: equation error refined by output error (default); ee: equation error only.",
         ),
     ] = "oe",
+    attitude: Annotated[
+        str,
+        typer.Option(
+            "--attitude",
+            help="fused: the AHRS fused with the gyros by a Kalman smoother (default); "
+            "measured: as logged.",
+        ),
+    ] = "fused",
+    attitude_gain: Annotated[
+        float,
+        typer.Option(
+            "--attitude-gain",
+            help="1/s: the output error simulates the attitude pulled to the logged one at this "
+            "rate; 0: the logged attitude as it is.",
+        ),
+    ] = 1.0,
 ) -> None:
     """Identify a vehicle's added mass, damping and restoring terms from logs.
 
@@ -99,10 +115,11 @@ def identify_command(
 
     check_choice(inputs, ["auto", "wrench", "thrust"], "--input")
     check_choice(method, ["oe", "ee"], "--method")
+    check_choice(attitude, ["fused", "measured"], "--attitude")
     if not 0.0 <= hold_out < 0.9:
         fail(f"--hold-out: expected 0 to 0.9, got {hold_out}")
-    if window <= 0 or thruster_lag < 0:
-        fail("--window must be > 0 s and --thruster-lag >= 0 s")
+    if window <= 0 or thruster_lag < 0 or attitude_gain < 0:
+        fail("--window must be > 0 s, --thruster-lag >= 0 s and --attitude-gain >= 0 1/s")
     dofs = tuple(DOF_NAMES.index(n) for n in _names(dof, DOF_NAMES, "--dof"))
     settings = Settings(
         dofs=dofs,
@@ -112,6 +129,8 @@ def identify_command(
         thruster_lag=thruster_lag,
         hold_out=hold_out,
         method=method,
+        attitude=attitude,
+        attitude_gain=attitude_gain,
     )
     with errors("interrupted (Ctrl-C); nothing was written"):
         base = load_vehicle(vehicle)

@@ -158,15 +158,18 @@ def _fit(segments, base, free, dofs, all_columns, iterations=20):
     return values, cov, condition, 1.0 / weights
 
 
-def _worst(free, values, cov, condition):
-    """The parameter the rules of the module docstring drop next, and why; None if none."""
+def _worst(free, values, cov, condition, design=None):
+    """The parameter the rules of the module docstring drop next, and why; None if none.
+    ``design``: the covariance whose correlations are checked (default ``cov``)."""
     se = np.sqrt(np.maximum(np.diag(cov), 0.0))
     est = np.array([values[p.name] for p in free])
     rel = se / np.maximum(np.abs(est), 1e-300)
     if condition > MAX_CONDITION:
         i = int(np.argmax(rel))
         return i, f"condition number {condition:.3g} > {MAX_CONDITION:g}"
-    corr = cov / np.outer(np.maximum(se, 1e-300), np.maximum(se, 1e-300))
+    design = cov if design is None else design
+    sd = np.maximum(np.sqrt(np.maximum(np.diag(design), 0.0)), 1e-300)
+    corr = design / np.outer(sd, sd)
     np.fill_diagonal(corr, 0.0)
     a, b = np.unravel_index(np.argmax(np.abs(corr)), corr.shape)
     if abs(corr[a, b]) > MAX_CORRELATION:

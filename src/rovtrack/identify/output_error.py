@@ -11,10 +11,15 @@ error's regressors) it does not bias the estimate (Ljung, *System Identification
 
 The residuals are taken every ``every`` seconds (0.1 s), after ``settle`` seconds (the initial
 velocity's transient); the weights ``s_DoF`` are the residual spreads of a first fit.
-Covariance: the Gauss-Newton sandwich ``(J^T J)^-1 S (J^T J)^-1``, ``S`` summed over blocks of
-rows (:func:`.estimate.block_meat`; 0.5 s, or single rows when the residuals are taken at the
-fresh samples of held sensors, whose noise is independent), 95 % = +-1.96 SE; the
-identifiability rules are those of :mod:`.estimate`, applied to it.
+Covariance: the Gauss-Newton sandwich ``(J^T J)^-1 S (J^T J)^-1``, ``S`` the long-run
+covariance of the scores ``J_k^T e_k`` by the Newey-West estimator with Bartlett weights
+(Newey & West, Econometrica 1987, 55(3), 703) over ``L`` lags (:func:`bartlett_meat`), 95 % =
++-1.96 SE; the identifiability rules are those of :mod:`.estimate`, applied to it. ``L`` is
+measured on the residuals (:func:`residual_lags`): twice the lag at which their
+autocorrelation (the mean over the DoFs) first falls below 0.1 -- an input's error (the
+attitude's, integrated into the velocities) makes the residuals correlate over seconds, and
+a fixed short ``L`` then gives intervals that are too narrow. At the fresh samples of held
+sensors (independent noise) the same rule usually gives ``L = 0``: single rows.
 """
 
 from __future__ import annotations
@@ -22,12 +27,36 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import least_squares
 
-from .estimate import Z95, _worst, block_meat
+from .estimate import Z95, _worst
 from .model import value_of, with_values
 from .simulate import simulate_velocities
 
 #: Relative perturbation of the forward-difference Jacobian.
 STEP = 1e-4
+#: The residuals' autocorrelation below which they are taken as uncorrelated.
+DECORRELATED = 0.1
+
+
+def bartlett_meat(g: np.ndarray, lags: int) -> np.ndarray:
+    """Newey-West long-run covariance of the scores ``g`` (n, p) summed:
+    ``G_0 + sum_{l=1..L} (1 - l / (L + 1)) (G_l + G_l^T)``, ``G_l = sum_k g_k g_{k-l}^T``
+    (positive semi-definite by the Bartlett weights)."""
+    meat = g.T @ g
+    for lag in range(1, min(int(lags), g.shape[0] - 1) + 1):
+        cross = g[lag:].T @ g[:-lag]
+        meat += (1.0 - lag / (lags + 1.0)) * (cross + cross.T)
+    return meat
+
+
+def residual_lags(e: np.ndarray, longest: int) -> int:
+    """Twice the first lag (rows) at which the mean over the columns of the autocorrelation of
+    ``e`` (rows, DoFs) falls below :data:`DECORRELATED`, at most ``longest``."""
+    x = e - e.mean(axis=0)
+    power = np.maximum((x * x).sum(axis=0), 1e-300)
+    for lag in range(1, min(longest, x.shape[0] - 1)):
+        if np.mean((x[lag:] * x[:-lag]).sum(axis=0) / power) < DECORRELATED:
+            return min(2 * (lag - 1), longest)
+    return longest
 
 
 class Problem:
@@ -59,7 +88,8 @@ class Problem:
         """Residual vectors (K, rows) of K candidate parameter sets, one batch per log."""
         parts = []
         for log in self.logs:
-            sim = simulate_velocities(candidates, log["eta"], log["tau"], log["nu"][0], log["dt"])
+            sim = simulate_velocities(candidates, log["eta"], log["tau"], log["nu"][0], log["dt"],
+                                      log.get("gain", 0.0))  # fmt: skip
             rows = self.rows(log)
             err = log["nu"][None, rows][..., self.dofs] - sim[:, rows][..., self.dofs]
             parts.append((err * self.weights).reshape(len(candidates), -1))
@@ -79,15 +109,10 @@ class Problem:
         self._cache = {z.tobytes(): res[0]}
         return ((res[1:] - res[0]) / STEP).T
 
-    def lags(self) -> int:
-        """Rows over which residuals correlate (0.5 s; 0 at fresh samples: independent noise)."""
-        if self.logs[0].get("fresh") is not None:
-            return 0
-        return max(1, round(0.5 / (self.logs[0]["dt"] * self.stride)))
 
-
-def _covariance(problem: Problem, z) -> np.ndarray:
-    """Newey-West Gauss-Newton covariance of ``x`` (not of ``z``), per log's residual blocks."""
+def _covariance(problem: Problem, z) -> tuple[np.ndarray, np.ndarray]:
+    """Newey-West Gauss-Newton covariance of ``x`` (not of ``z``), per log's residuals; and
+    ``(J^T J)^-1`` (the design's, whose correlations the identifiability rules check)."""
     J = problem.jac(z)
     e = problem.fun(z)
     n_dof = len(problem.dofs)
@@ -99,11 +124,13 @@ def _covariance(problem: Problem, z) -> np.ndarray:
         size = rows * n_dof
         Jb = J[start : start + size].reshape(rows, n_dof, -1)
         eb = e[start : start + size].reshape(rows, n_dof)
-        meat += block_meat(np.einsum("kdp,kd->kp", Jb, eb), problem.lags())
+        lags = residual_lags(eb, rows // 4)
+        meat += bartlett_meat(np.einsum("kdp,kd->kp", Jb, eb), lags)
         start += size
     inv = np.linalg.pinv(bread)
     cov_z = inv @ meat @ inv.T
-    return cov_z * np.outer(problem.scale, problem.scale)
+    outer = np.outer(problem.scale, problem.scale)
+    return cov_z * outer, inv * outer
 
 
 def refine(logs, origin, start, free, dofs, every: float = 0.1, settle: float = 5.0):
@@ -131,11 +158,11 @@ def refine(logs, origin, start, free, dofs, every: float = 0.1, settle: float = 
         problem.weights = weights
         fit = least_squares(problem.fun, np.zeros(len(free)), jac=problem.jac, method="lm",
                             x_scale="jac")  # fmt: skip
-        cov = _covariance(problem, fit.x)
+        cov, design = _covariance(problem, fit.x)
         values = {p.name: v for p, v in zip(free, problem.x0 + fit.x * problem.scale, strict=True)}
         sv = np.linalg.svd(problem.jac(fit.x), compute_uv=False)
         condition = float((sv.max() / max(sv.min(), 1e-300)) ** 2)
-        worst = _worst(free, values, cov, condition)
+        worst = _worst(free, values, cov, condition, design)
         if worst is None:
             return values, cov, condition, reasons, problem
         i, why = worst

@@ -45,6 +45,12 @@ class Settings:
     hold_out : the share of each log's end kept out of the fit, for the held-out check.
     method : ``"oe"`` (equation error, then output-error refinement) or ``"ee"`` (equation
         error only).
+    attitude : ``"fused"`` (the AHRS's attitude fused with the gyros' rates by the smoother
+        of :mod:`.attitude`; a log without body rates has nothing to fuse and keeps its
+        attitude) or ``"measured"`` (the logged attitude as it is).
+    attitude_gain : 1/s; > 0: the output error simulates the attitude too, pulled towards the
+        logged (fused) one at this rate (:mod:`.simulate`); 0: the logged attitude drives the
+        restoring moments as it is.
     """
 
     dofs: tuple[int, ...] = (0, 1, 2, 3, 4, 5)
@@ -55,6 +61,20 @@ class Settings:
     thruster_lag: float = 0.0
     hold_out: float = 0.2
     method: str = "oe"
+    attitude: str = "fused"
+    attitude_gain: float = 1.0
+
+
+def with_attitude(log: Log, settings: Settings) -> Log:
+    """``log`` with its roll, pitch and yaw fused with its body rates (:mod:`.attitude`) when
+    ``settings.attitude`` is ``"fused"`` and the log has rates; else ``log`` itself."""
+    if settings.attitude == "measured" or log.nu is None:
+        return log
+    from .attitude import fused_attitude
+
+    eta = log.eta.copy()
+    eta[:, 3:] = fused_attitude(log.t, log.eta[:, 3:], log.nu[:, 3:])
+    return dataclasses.replace(log, eta=eta)
 
 
 def wrench_of(log: Log, vehicle: Vehicle, settings: Settings) -> np.ndarray:
@@ -82,6 +102,7 @@ def measured(log: Log, vehicle: Vehicle, settings: Settings) -> dict:
     are taken there only: no interpolated value, independent noise), or None."""
     t = log.t
     eta = np.column_stack([signals.unhold(t, c) for c in log.eta.T])
+    eta[:, 5] = np.unwrap(eta[:, 5])  # the simulated yaw is continuous
     fresh = None
     if log.nu is None:
         nu = signals.body_velocity(eta, signals.savgol(eta, log.dt, settings.window, 3, 1))
@@ -92,7 +113,8 @@ def measured(log: Log, vehicle: Vehicle, settings: Settings) -> dict:
             if rows is not None:
                 fresh = rows if fresh is None else fresh & rows
     tau = wrench_of(log, vehicle, settings)
-    return {"eta": eta, "nu": nu, "tau": tau, "dt": log.dt, "fresh": fresh}
+    return {"eta": eta, "nu": nu, "tau": tau, "dt": log.dt, "fresh": fresh,
+            "gain": settings.attitude_gain}  # fmt: skip
 
 
 def prepare(log: Log, vehicle: Vehicle, settings: Settings) -> Segment:
@@ -142,7 +164,8 @@ def simulated(log: dict, candidates) -> np.ndarray:
     """Velocities (K, n, 6) of ``candidates`` driven by a :func:`measured` log."""
     from .simulate import simulate_velocities
 
-    return simulate_velocities(candidates, log["eta"], log["tau"], log["nu"][0], log["dt"])
+    return simulate_velocities(candidates, log["eta"], log["tau"], log["nu"][0], log["dt"],
+                               log.get("gain", 0.0))  # fmt: skip
 
 
 def velocity_nrmse(log: dict, sim: np.ndarray, dofs) -> dict[str, float]:
@@ -177,9 +200,11 @@ def identify(logs: list[Log], base: Vehicle, settings: Settings):
         raise ScenarioError(base.name, "dof", "identification needs a 6-DoF vehicle (dof = 6)")
     if settings.method not in ("oe", "ee"):
         raise ValueError(f"method: expected 'oe' or 'ee', got {settings.method!r}")
+    if settings.attitude not in ("fused", "measured"):
+        raise ValueError(f"attitude: expected 'fused' or 'measured', got {settings.attitude!r}")
     fit, held, parts = [], [], []
     for log in logs:
-        a, b = split(log, settings.hold_out)
+        a, b = split(with_attitude(log, settings), settings.hold_out)
         parts.append(a)
         fit.append(prepare(a, base, settings))
         if b is not None:
