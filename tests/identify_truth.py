@@ -28,13 +28,16 @@ preset = "gyro"
 preset = "pressure"
 """
 FRACTION = {"bluerov2-heavy": 0.3, "rexrov": 0.8}
+#: The DVL preset (0.042 m/s at 5 Hz, 0.005 m/s bias), to add to :data:`SENSORS`.
+DVL = '[sensors.velocity]\npreset = "dvl"\n'
 
 
-def truth_log(name: str, duration: float, seed: int = 0, noise_seed: int = 1, dt=0.01):
+def truth_log(name: str, duration: float, seed: int = 0, noise_seed: int = 1, dt=0.01,
+              sensors: str = SENSORS):  # fmt: skip
     """(vehicle, SimResult) of a multisine run of preset ``name``."""
     v = load_vehicle(name)
     ex = multisine(v, duration, dt, seed=seed, fraction=FRACTION[name])
-    ocean = Ocean(actuators=f"time_constant = {LAG}", sensors=SENSORS)
+    ocean = Ocean(actuators=f"time_constant = {LAG}", sensors=sensors)
     r = playback(v, ex.thrust, "thrust", dt, eta0=[0, 0, 10, 0, 0, 0], ocean=ocean,
                  noise_seed=noise_seed)  # fmt: skip
     return v, r
@@ -71,14 +74,9 @@ def base_file_text(v) -> str:
     return vehicle_toml(b, b.name, "known-truth BASE: the truth x 0.5", {})
 
 
-def write_tlog(path, duration: float):
-    """A MAVLink telemetry log (.tlog: 8-byte big-endian microseconds, then the packet) of a
-    bluerov2-heavy multisine dive at 50 Hz; the thrusters get the T200 thrust of the PWM sent
-    (16 V), rounded to 1 us as an ESC takes it. Returns (vehicle, SimResult at 100 Hz, PWM)."""
-    import struct
-
-    from pymavlink.dialects.v20 import ardupilotmega as mav
-
+def pwm_dive(duration: float):
+    """A bluerov2-heavy multisine dive at 100 Hz whose thrusters get the T200 thrust of the PWM
+    sent (16 V), rounded to 1 us as an ESC takes it. Returns (vehicle, SimResult, PWM)."""
     from rovtrack.identify.ardusub import t200_thrust
 
     v = load_vehicle("bluerov2-heavy")
@@ -90,6 +88,17 @@ def write_tlog(path, duration: float):
     for j in range(pwm.shape[1]):  # the nearest whole PWM outside the dead band
         pwm[:, j] = grid[np.abs(curve[None, :] - ex.thrust[:, j, None]).argmin(axis=1)]
     r = playback(v, t200_thrust(pwm, 16.0), "thrust", dt, eta0=[0, 0, 10, 0, 0, 0])
+    return v, r, pwm
+
+
+def write_tlog(path, duration: float):
+    """A MAVLink telemetry log (.tlog: 8-byte big-endian microseconds, then the packet) of
+    :func:`pwm_dive` at 50 Hz. Returns (vehicle, SimResult at 100 Hz, PWM)."""
+    import struct
+
+    from pymavlink.dialects.v20 import ardupilotmega as mav
+
+    v, r, pwm = pwm_dive(duration)
     link = mav.MAVLink(None, srcSystem=1, srcComponent=1)
     with open(path, "wb") as f:
         for k in range(0, r.t.size, 2):
@@ -105,6 +114,64 @@ def write_tlog(path, duration: float):
             ]
             for m in msgs:
                 f.write(struct.pack(">Q", ms * 1000) + m.pack(link))
+    return v, r, pwm
+
+
+#: DataFlash formats as ArduSub 4.x logs them (ArduPilot libraries/AP_Logger/LogStructure.h):
+#: name -> (type id, format characters, columns).
+DATAFLASH = {
+    "ATT": (60, "QccccCCCCB", "TimeUS,DesRoll,Roll,DesPitch,Pitch,DesYaw,Yaw,ErrRP,ErrYaw,AEKF"),
+    "IMU": (61, "QBffffffIIfBBHH", "TimeUS,I,GyrX,GyrY,GyrZ,AccX,AccY,AccZ,EG,EA,T,GH,AH,GHz,AHz"),
+    "XKF1": (62, "QBccCfffffffccce", "TimeUS,C,Roll,Pitch,Yaw,VN,VE,VD,dPD,PN,PE,PD,GX,GY,GZ,OH"),
+    "RCOU": (63, "Q" + "H" * 14, "TimeUS," + ",".join(f"C{j}" for j in range(1, 15))),
+}
+
+
+def write_bin(path, duration: float):
+    """A DataFlash log (.bin) of :func:`pwm_dive`, written with ``struct`` in the format
+    pymavlink's DFReader reads: each message ``0xA3 0x95``, its type byte, its payload packed
+    little-endian by its FMT (type 128: ``BBnNZ`` Type, Length, Name, Format, Columns).
+    As on a real vehicle: two IMUs (``I`` = 0, 1) and two EKF cores (``C`` = 0, 1), the
+    second of each off by a bias (a reader must take one instance), logged at its own times
+    (instance 0 at the even rows of the run, 1 at the odd ones, each at 50 Hz); ``ATT`` at
+    the even rows in centidegrees, yaw 0-360°; ``RCOU`` at the odd rows (the grid a reader
+    resamples on starts at the latest first message: the odd rows). Returns (vehicle,
+    SimResult at 100 Hz, PWM)."""
+    import struct
+
+    from pymavlink.DFReader import FORMAT_TO_STRUCT
+
+    v, r, pwm = pwm_dive(duration)
+
+    def packer(fmt):
+        return "<" + "".join(FORMAT_TO_STRUCT[c][0] for c in fmt)
+
+    out = bytearray()
+    for name, (kind, fmt, cols) in DATAFLASH.items():
+        length = 3 + struct.calcsize(packer(fmt))
+        out += bytes([0xA3, 0x95, 128]) + struct.pack("<BB4s16s64s", kind, length,
+                                                      name.encode(), fmt.encode(), cols.encode())  # fmt: skip
+
+    def put(name, *values):
+        kind, fmt, _ = DATAFLASH[name]
+        out.extend(bytes([0xA3, 0x95, kind]) + struct.pack(packer(fmt), *values))
+
+    deg = 180.0 / np.pi
+    for k in range(r.t.size):  # row k at 10 k ms: even rows instance 0, odd rows instance 1
+        us = 100_000_000 + 10_000 * k  # 100 s after boot
+        e, n, i = r.eta[k], r.nu[k], k % 2
+        roll, pitch = round(e[3] * deg * 100), round(e[4] * deg * 100)
+        yaw = round((e[5] * deg % 360.0) * 100) % 36000
+        off = 0.5 * i  # the second EKF core's and IMU's bias
+        if i == 0:
+            put("ATT", us, 0, roll, 0, pitch, 0, yaw, 0, 0, 0)
+        vned = _rotation(e) @ n[:3]
+        put("XKF1", us, i, roll, pitch, yaw, *(vned + off), 0.0, *(e[:3] + off), 0, 0, 0, 0)
+        put("IMU", us, i, *(n[3:] + off / 10), 0.0, 0.0, -9.8, 0, 0, 25.0, 1, 1, 1000, 1000)
+        if i == 1:  # the outputs logged between the attitude's samples
+            put("RCOU", us, *[int(p) for p in pwm[k]], *[1500] * 6)
+    with open(path, "wb") as f:
+        f.write(out)
     return v, r, pwm
 
 

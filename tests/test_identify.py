@@ -198,3 +198,35 @@ def test_ardusub_tlog_reads_back_the_simulated_dive(tmp_path):
     np.testing.assert_allclose(log.thrust, t200_thrust(pwm[::2][rows], 16.0), atol=1e-9)
     assert t200_thrust(1900.0, 16.0) == pytest.approx(5.245 * 9.80665)
     assert t200_thrust(1500.0, 16.0) == 0.0 and t200_thrust(1100.0, 16.0) < 0
+
+
+def test_ardusub_bin_reads_back_the_simulated_dive(tmp_path):
+    """A DataFlash log written with struct from a rovtrack run (ATT in centidegrees, two IMUs,
+    two EKF cores, RCOU between the attitude's samples: tests/identify_truth.py) reads back as
+    the run resampled onto the reader's grid (linear interpolation of instance 0, the PWM
+    held), to the log's quantization (0.01° attitude, float32 values)."""
+    pytest.importorskip("pymavlink")
+    from identify_truth import write_bin
+    from rovtrack.identify.ardusub import t200_thrust
+    from rovtrack.identify.logs import read_log
+    from rovtrack.kinematics import rotation_matrix_zyx
+
+    _v, r, pwm = write_bin(tmp_path / "dive.bin", 30.0)
+    log = read_log(tmp_path / "dive.bin", thrusters=8, voltage=16.0)
+    n = log.t.size
+    t_odd = r.t[1::2][:n]  # the reader's grid: the odd rows (RCOU's times)
+
+    def at_grid(x):  # instance 0 (the even rows) interpolated onto the grid
+        return np.column_stack([np.interp(t_odd, r.t[::2], c) for c in x[::2].T])
+
+    vned = np.array([rotation_matrix_zyx(*e[3:]) @ v[:3] for e, v in zip(r.eta, r.nu, strict=True)])
+    eta = at_grid(r.eta)
+    body = np.array(
+        [rotation_matrix_zyx(*e[3:]).T @ v for e, v in zip(eta, at_grid(vned), strict=True)]
+    )
+    np.testing.assert_allclose(log.t, t_odd - t_odd[0], atol=1e-9)
+    np.testing.assert_allclose(log.eta[:, 3:], eta[:, 3:], atol=1e-4)  # 0.005° rounding
+    np.testing.assert_allclose(log.eta[:, :3], eta[:, :3], atol=1e-5)
+    np.testing.assert_allclose(log.nu[:, :3], body, atol=5e-5)
+    np.testing.assert_allclose(log.nu[:, 3:], at_grid(r.nu)[:, 3:], atol=1e-6)
+    np.testing.assert_allclose(log.thrust, t200_thrust(pwm[1::2][:n], 16.0), atol=1e-9)

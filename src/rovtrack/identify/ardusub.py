@@ -9,7 +9,9 @@ What is read (ArduPilot's frames are already NED and FRD: no conversion):
   rollspeed, pitchspeed, yawspeed, rad/s), ``LOCAL_POSITION_NED`` (x, y, z, m; vx, vy, vz,
   m/s, NED), ``SERVO_OUTPUT_RAW`` (servo1_raw ... PWM, us);
 - ``.bin`` (DataFlash): ``ATT`` (Roll, Pitch, Yaw, degrees), ``IMU`` (GyrX, GyrY, GyrZ,
-  rad/s), ``XKF1`` (PN, PE, PD, m; VN, VE, VD, m/s), ``RCOU`` (C1 ... PWM, us).
+  rad/s), ``XKF1`` (PN, PE, PD, m; VN, VE, VD, m/s), ``RCOU`` (C1 ... PWM, us). A vehicle with
+  several IMUs or EKF cores logs one ``IMU`` per instance ``I`` and one ``XKF1`` per core
+  ``C``, each at its own times: only instance 0 and core 0 are read.
 
 Every stream is resampled onto one uniform grid of ``rate`` Hz over the span all streams cover
 (linear interpolation; the PWM held, as an ESC holds it). The body velocity is
@@ -57,21 +59,25 @@ def t200_thrust(pwm, voltage: float) -> np.ndarray:
     return fwd * up**2 - rev * down**2
 
 
-#: Per format: (attitude, rates, position/velocity, outputs) message types and fields.
+#: Per format: (attitude, rates, position/velocity, outputs) message types and fields, their
+#: scale to SI, and the field naming a message's instance (only instance 0 is read) or None.
 TLOG = {
-    "attitude": ("ATTITUDE", ("roll", "pitch", "yaw"), 1.0),
-    "rates": ("ATTITUDE", ("rollspeed", "pitchspeed", "yawspeed"), 1.0),
-    "position": ("LOCAL_POSITION_NED", ("x", "y", "z"), 1.0),
-    "velocity": ("LOCAL_POSITION_NED", ("vx", "vy", "vz"), 1.0),
-    "pwm": ("SERVO_OUTPUT_RAW", tuple(f"servo{j}_raw" for j in range(1, 17)), 1.0),
+    "attitude": ("ATTITUDE", ("roll", "pitch", "yaw"), 1.0, None),
+    "rates": ("ATTITUDE", ("rollspeed", "pitchspeed", "yawspeed"), 1.0, None),
+    "position": ("LOCAL_POSITION_NED", ("x", "y", "z"), 1.0, None),
+    "velocity": ("LOCAL_POSITION_NED", ("vx", "vy", "vz"), 1.0, None),
+    "pwm": ("SERVO_OUTPUT_RAW", tuple(f"servo{j}_raw" for j in range(1, 17)), 1.0, None),
 }
 BIN = {
-    "attitude": ("ATT", ("Roll", "Pitch", "Yaw"), np.pi / 180.0),
-    "rates": ("IMU", ("GyrX", "GyrY", "GyrZ"), 1.0),
-    "position": ("XKF1", ("PN", "PE", "PD"), 1.0),
-    "velocity": ("XKF1", ("VN", "VE", "VD"), 1.0),
-    "pwm": ("RCOU", tuple(f"C{j}" for j in range(1, 15)), 1.0),
+    "attitude": ("ATT", ("Roll", "Pitch", "Yaw"), np.pi / 180.0, None),
+    "rates": ("IMU", ("GyrX", "GyrY", "GyrZ"), 1.0, "I"),
+    "position": ("XKF1", ("PN", "PE", "PD"), 1.0, "C"),
+    "velocity": ("XKF1", ("VN", "VE", "VD"), 1.0, "C"),
+    "pwm": ("RCOU", tuple(f"C{j}" for j in range(1, 15)), 1.0, None),
 }
+#: Times closer than this are the same instant (s): a grid time computed in floating point
+#: holds the sample logged at it, not the one before.
+SAME_TIME = 1e-7
 
 
 def _time_of(msg, binary: bool) -> float | None:
@@ -90,7 +96,7 @@ def _streams(path: Path, table: dict, binary: bool) -> dict[str, tuple[np.ndarra
     except ImportError:
         raise LogError(str(path), "", "reading ArduSub logs needs pymavlink (pip install "
                        "'rovtrack[ardusub]')") from None  # fmt: skip
-    types = sorted({t for t, _, _ in table.values()})
+    types = sorted({entry[0] for entry in table.values()})
     rows: dict[str, list] = {k: [] for k in table}
     try:
         conn = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
@@ -101,8 +107,9 @@ def _streams(path: Path, table: dict, binary: bool) -> dict[str, tuple[np.ndarra
             t = _time_of(msg, binary)
             if t is None:
                 continue
-            for key, (kind, fields, scale) in table.items():
-                if msg.get_type() == kind:
+            for key, (kind, fields, scale, instance) in table.items():
+                if msg.get_type() == kind and (instance is None
+                                               or getattr(msg, instance, 0) == 0):  # fmt: skip
                     values = [getattr(msg, f, None) for f in fields]
                     if key == "pwm":
                         values = [v for v in values if v is not None]
@@ -110,7 +117,7 @@ def _streams(path: Path, table: dict, binary: bool) -> dict[str, tuple[np.ndarra
     except (OSError, ValueError, KeyError, IndexError) as exc:
         raise LogError(str(path), "", f"cannot be read by pymavlink ({exc})") from None
     out = {}
-    for key, (kind, _, _) in table.items():
+    for key, (kind, *_) in table.items():
         if len(rows[key]) < 2:
             raise LogError(str(path), kind, "missing: expected this message throughout the log")
         a = np.array(rows[key], dtype=float)
@@ -138,11 +145,13 @@ def read_ardusub(path: str | Path, voltage: float, thrusters: int, rate: float =
         ts, values = streams[key]
         if not hold:
             return np.column_stack([np.interp(t, ts, v) for v in values.T])
-        idx = np.clip(np.searchsorted(ts, t, side="right") - 1, 0, ts.size - 1)
+        idx = np.clip(np.searchsorted(ts, t + SAME_TIME, side="right") - 1, 0, ts.size - 1)
         return values[idx]
 
     attitude = resample("attitude")
-    attitude[:, 2] = np.interp(t, streams["attitude"][0], np.unwrap(streams["attitude"][1][:, 2]))
+    yaw = np.unwrap(streams["attitude"][1][:, 2])  # continuous, from (-pi, pi] (ATT: 0-360°)
+    yaw -= 2.0 * np.pi * np.round(yaw[0] / (2.0 * np.pi))
+    attitude[:, 2] = np.interp(t, streams["attitude"][0], yaw)
     eta = np.column_stack([resample("position"), attitude])
     nu = body_velocity(eta, np.column_stack([resample("velocity"), np.zeros((t.size, 3))]))
     nu[:, 3:] = resample("rates")

@@ -24,7 +24,11 @@ value, never guessed), checked on the scaled regressors, worst first, one at a t
 1. the scaled normal matrix is ill-conditioned (condition number > :data:`MAX_CONDITION`):
    the parameter with the largest relative standard error goes;
 2. a correlation above :data:`MAX_CORRELATION` with another free parameter: of the pair, the
-   one with the larger relative standard error goes;
+   one with the larger relative standard error goes, if its 95 % interval is wider than
+   :data:`CORRELATED_WIDTH` of its estimate (a correlated pair whose intervals are both
+   narrow is determined by the logs: e.g. two added masses whose difference the rotational
+   equations' Munk moments fix precisely; dropping one would pull the other off by the
+   difference);
 3. an interval wider than the estimate (half-width > ``|estimate|``) goes;
 4. a non-physical estimate (a negative added mass, a positive damping derivative) goes: the
    model does not explain the logs with it.
@@ -41,6 +45,8 @@ from .model import Parameter, model_forces, regressors, value_of, with_values
 
 MAX_CONDITION = 1e8
 MAX_CORRELATION = 0.95
+#: A correlated parameter's 95 % half-width (share of its estimate) under which it is kept.
+CORRELATED_WIDTH = 0.1
 Z95 = 1.959963984540054
 
 
@@ -171,11 +177,14 @@ def _worst(free, values, cov, condition, design=None):
     sd = np.maximum(np.sqrt(np.maximum(np.diag(design), 0.0)), 1e-300)
     corr = design / np.outer(sd, sd)
     np.fill_diagonal(corr, 0.0)
-    a, b = np.unravel_index(np.argmax(np.abs(corr)), corr.shape)
-    if abs(corr[a, b]) > MAX_CORRELATION:
+    for flat in np.argsort(-np.abs(corr), axis=None):  # the most correlated pair first
+        a, b = np.unravel_index(flat, corr.shape)
+        if abs(corr[a, b]) <= MAX_CORRELATION:
+            break
         i = a if rel[a] >= rel[b] else b
-        other = free[b if i == a else a].name
-        return i, f"correlation {corr[a, b]:+.3f} with {other} (> {MAX_CORRELATION})"
+        if Z95 * rel[i] > CORRELATED_WIDTH:
+            other = free[b if i == a else a].name
+            return i, f"correlation {corr[a, b]:+.3f} with {other} (> {MAX_CORRELATION})"
     wide = Z95 * rel
     i = int(np.argmax(wide))
     if wide[i] > 1.0:
