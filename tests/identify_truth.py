@@ -149,8 +149,8 @@ def write_bin(path, duration: float):
     out = bytearray()
     for name, (kind, fmt, cols) in DATAFLASH.items():
         length = 3 + struct.calcsize(packer(fmt))
-        out += bytes([0xA3, 0x95, 128]) + struct.pack("<BB4s16s64s", kind, length,
-                                                      name.encode(), fmt.encode(), cols.encode())  # fmt: skip
+        fields = (kind, length, name.encode(), fmt.encode(), cols.encode())
+        out += bytes([0xA3, 0x95, 128]) + struct.pack("<BB4s16s64s", *fields)
 
     def put(name, *values):
         kind, fmt, _ = DATAFLASH[name]
