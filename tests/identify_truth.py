@@ -179,3 +179,67 @@ def _rotation(e):
     from rovtrack.kinematics import rotation_matrix_zyx
 
     return rotation_matrix_zyx(e[3], e[4], e[5])
+
+
+def write_bag(path, duration: float):
+    """A ROS 2 bag (rosbags' writer) of :func:`pwm_dive` at 50 Hz in ROS's frames (ENU world,
+    FLU body, REP 103): ``/odom`` (nav_msgs/msg/Odometry), ``/thrusters``
+    (std_msgs/msg/Float64MultiArray, N), ``/thruster_{j}`` (std_msgs/msg/Float64) and
+    ``/wrench`` (geometry_msgs/msg/WrenchStamped, body). Returns (vehicle, SimResult, thrust)."""
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+    from scipy.spatial.transform import Rotation
+
+    from rovtrack.identify.ros2 import ENU_TO_NED, FLU_TO_FRD
+
+    v, r, _ = pwm_dive(duration)
+    store = get_typestore(Stores.LATEST)
+    T = store.types
+    from rovtrack.identify import ros2
+
+    names = {"odometry": ros2.ODOMETRY, "array": ros2.ARRAY, "scalar": ros2.SCALAR,
+             "wrench": ros2.WRENCH}  # fmt: skip
+    Vec, Header, Time = (
+        T["geometry_msgs/msg/Vector3"],
+        T["std_msgs/msg/Header"],
+        T["builtin_interfaces/msg/Time"],
+    )
+    layout = T["std_msgs/msg/MultiArrayLayout"](dim=[], data_offset=0)
+    m = r.u.shape[1]
+    with Writer(path, version=9) as w:
+        conns = {
+            "odometry": w.add_connection("/odom", names["odometry"], typestore=store),
+            "array": w.add_connection("/thrusters", names["array"], typestore=store),
+            "wrench": w.add_connection("/wrench", names["wrench"], typestore=store),
+        }
+        scalar = [w.add_connection(f"/thruster_{j}", names["scalar"], typestore=store)
+                  for j in range(m)]  # fmt: skip
+        for k in range(0, r.t.size, 2):
+            ns = 1_700_000_000_000_000_000 + round(r.t[k] * 1e9)
+            header = Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id="odom")
+            e, n = r.eta[k], r.nu[k]
+            R = ENU_TO_NED.T @ _rotation(e) @ FLU_TO_FRD  # body FLU -> world ENU
+            x, y, z, qw = Rotation.from_matrix(R).as_quat()
+            pos = ENU_TO_NED.T @ e[:3]
+            lin, ang = FLU_TO_FRD @ n[:3], FLU_TO_FRD @ n[3:]
+            pose = T["geometry_msgs/msg/PoseWithCovariance"](
+                pose=T["geometry_msgs/msg/Pose"](
+                    position=T["geometry_msgs/msg/Point"](x=pos[0], y=pos[1], z=pos[2]),
+                    orientation=T["geometry_msgs/msg/Quaternion"](x=x, y=y, z=z, w=qw)),
+                covariance=np.zeros(36))  # fmt: skip
+            twist = T["geometry_msgs/msg/TwistWithCovariance"](
+                twist=T["geometry_msgs/msg/Twist"](linear=Vec(*lin), angular=Vec(*ang)),
+                covariance=np.zeros(36))  # fmt: skip
+            odo = T[names["odometry"]](header=header, child_frame_id="base_link", pose=pose,
+                                       twist=twist)  # fmt: skip
+            tau = r.tau_T[k]
+            f, t = FLU_TO_FRD @ tau[:3], FLU_TO_FRD @ tau[3:]
+            wrench = T[names["wrench"]](header=header, wrench=T["geometry_msgs/msg/Wrench"](
+                force=Vec(*f), torque=Vec(*t)))  # fmt: skip
+            array = T[names["array"]](layout=layout, data=np.asarray(r.u[k], dtype=np.float64))
+            for key, msg in (("odometry", odo), ("array", array), ("wrench", wrench)):
+                w.write(conns[key], ns, store.serialize_cdr(msg, names[key]))
+            for j in range(m):
+                msg = T[names["scalar"]](data=float(r.u[k, j]))
+                w.write(scalar[j], ns, store.serialize_cdr(msg, names["scalar"]))
+    return v, r

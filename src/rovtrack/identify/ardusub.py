@@ -127,6 +127,25 @@ def _streams(path: Path, table: dict, binary: bool) -> dict[str, tuple[np.ndarra
     return out
 
 
+def common_grid(source: str, streams: dict, rate: float) -> np.ndarray:
+    """A uniform grid of ``rate`` Hz over the span every stream ``(times, values)`` covers."""
+    start = max(s[0][0] for s in streams.values())
+    end = min(s[0][-1] for s in streams.values())
+    if end - start <= 0:
+        raise LogError(source, "", "its messages do not overlap in time")
+    return start + np.arange(int(np.floor((end - start) * rate)) + 1) / rate
+
+
+def resample_on(t: np.ndarray, stream, hold: bool = False) -> np.ndarray:
+    """A stream ``(times, values (k, c))`` on the grid ``t``: interpolated linearly, or (``hold``)
+    the last sample at or before each grid time."""
+    ts, values = stream
+    if not hold:
+        return np.column_stack([np.interp(t, ts, v) for v in values.T])
+    idx = np.clip(np.searchsorted(ts, t + SAME_TIME, side="right") - 1, 0, ts.size - 1)
+    return values[idx]
+
+
 def read_ardusub(path: str | Path, voltage: float, thrusters: int, rate: float = 50.0) -> Log:
     """An ArduSub ``.tlog`` or ``.bin`` as a :class:`~.logs.Log` (module docstring).
 
@@ -135,18 +154,10 @@ def read_ardusub(path: str | Path, voltage: float, thrusters: int, rate: float =
     path = Path(path)
     binary = path.suffix.lower() == ".bin"
     streams = _streams(path, BIN if binary else TLOG, binary)
-    start = max(s[0][0] for s in streams.values())
-    end = min(s[0][-1] for s in streams.values())
-    if end - start <= 0:
-        raise LogError(str(path), "", "its messages do not overlap in time")
-    t = start + np.arange(int(np.floor((end - start) * rate)) + 1) / rate
+    t = common_grid(str(path), streams, rate)
 
     def resample(key: str, hold: bool = False) -> np.ndarray:
-        ts, values = streams[key]
-        if not hold:
-            return np.column_stack([np.interp(t, ts, v) for v in values.T])
-        idx = np.clip(np.searchsorted(ts, t + SAME_TIME, side="right") - 1, 0, ts.size - 1)
-        return values[idx]
+        return resample_on(t, streams[key], hold)
 
     attitude = resample("attitude")
     yaw = np.unwrap(streams["attitude"][1][:, 2])  # continuous, from (-pi, pi] (ATT: 0-360°)

@@ -25,7 +25,8 @@ def _names(text: str | None, choices, option: str) -> tuple:
 
 def identify_command(
     logs: Annotated[
-        list[Path], typer.Argument(help="Run directories, CSV logs, ArduSub .tlog or .bin.")
+        list[Path],
+        typer.Argument(help="Run directories, CSV logs, ArduSub .tlog or .bin, ROS 2 bags."),
     ],
     vehicle: Annotated[
         str,
@@ -99,6 +100,27 @@ def identify_command(
             "rate; 0: the logged attitude as it is.",
         ),
     ] = 1.0,
+    odom_topic: Annotated[
+        str, typer.Option("--odom-topic", help="ROS 2 bag: the nav_msgs/msg/Odometry topic.")
+    ] = "/odom",
+    thrust_topic: Annotated[
+        str | None,
+        typer.Option(
+            "--thrust-topic",
+            help="ROS 2 bag: a std_msgs/msg/Float64MultiArray topic of thrusts (N), or a name "
+            "with {j} for one std_msgs/msg/Float64 topic per thruster (j from 0).",
+        ),
+    ] = None,
+    wrench_topic: Annotated[
+        str | None,
+        typer.Option(
+            "--wrench-topic", help="ROS 2 bag: a geometry_msgs/msg/WrenchStamped body wrench."
+        ),
+    ] = None,
+    ros_frames: Annotated[
+        str,
+        typer.Option("--ros-frames", help="ROS 2 bag: enu (ENU/FLU, REP 103) or ned (NED/FRD)."),
+    ] = "enu",
 ) -> None:
     """Identify a vehicle's added mass, damping and restoring terms from logs.
 
@@ -112,10 +134,12 @@ def identify_command(
     from .outputs import identified_vehicle_toml, summary_json
     from .pipeline import Settings, identify, write_outputs
     from .report import report_html
+    from .ros2 import Topics
 
     check_choice(inputs, ["auto", "wrench", "thrust"], "--input")
     check_choice(method, ["oe", "ee"], "--method")
     check_choice(attitude, ["fused", "measured"], "--attitude")
+    check_choice(ros_frames, ["enu", "ned"], "--ros-frames")
     if not 0.0 <= hold_out < 0.9:
         fail(f"--hold-out: expected 0 to 0.9, got {hold_out}")
     if window <= 0 or thruster_lag < 0 or attitude_gain < 0:
@@ -135,7 +159,8 @@ def identify_command(
     with errors("interrupted (Ctrl-C); nothing was written"):
         base = load_vehicle(vehicle)
         note(f"identifying {base.name} from {len(logs)} log(s) ...")
-        read = [read_log(p, len(base.thrusters), voltage) for p in logs]
+        topics = Topics(odom_topic, thrust_topic, wrench_topic, ros_frames)
+        read = [read_log(p, len(base.thrusters), voltage, topics) for p in logs]
         result, summary = identify(read, base, settings)
         name = f"{base.name}-identified"
         files = {

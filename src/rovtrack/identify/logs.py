@@ -165,13 +165,18 @@ def read_run_dir(path: Path) -> Log:
     return check(Log(src, result.t, eta, nu, result.u, wrench))
 
 
-def read_log(path: str | Path, thrusters: int = 8, voltage: float = 16.0) -> Log:
-    """A run directory, a ``.csv`` file, or an ArduSub ``.tlog`` / ``.bin`` (:mod:`.ardusub`:
-    ``thrusters`` servo outputs, T200 thrust at ``voltage`` V)."""
+def read_log(path: str | Path, thrusters: int = 8, voltage: float = 16.0, topics=None) -> Log:
+    """A run directory, a ``.csv`` file, an ArduSub ``.tlog`` / ``.bin`` (:mod:`.ardusub`:
+    ``thrusters`` servo outputs, T200 thrust at ``voltage`` V) or a ROS 2 bag directory
+    (:mod:`.ros2`: ``topics``, a :class:`~.ros2.Topics`; default ``/odom`` and no input)."""
     path = Path(path)
     if not path.exists():
         raise LogError(str(path), "", "no such file or directory")
     if path.is_dir():
+        from .ros2 import Topics, is_bag, read_bag
+
+        if is_bag(path):
+            return read_bag(path, topics or Topics(), thrusters)
         return read_run_dir(path)
     suffix = path.suffix.lower()
     if suffix == ".csv":
@@ -181,4 +186,4 @@ def read_log(path: str | Path, thrusters: int = 8, voltage: float = 16.0) -> Log
 
         return read_ardusub(path, voltage, thrusters)
     raise LogError(str(path), "", "unknown log format (expected a run directory, a .csv, an "
-                   "ArduSub .tlog or .bin)")  # fmt: skip
+                   "ArduSub .tlog or .bin, a ROS 2 bag directory)")  # fmt: skip
