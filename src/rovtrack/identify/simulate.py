@@ -19,7 +19,7 @@ the restoring moments see is
   stabilized output error of Jategaonkar (*Flight Vehicle System Identification*, 2nd ed.
   2015, ch. 9: measured states fed back into the integration). On ``rexrov`` with the
   ``ahrs`` preset, the true parameters simulate the logged velocities at the gyro's noise
-  floor with ``gain = 1`` (1.0-1.2 % NRMSE in roll and pitch) against 2.7-4.1 % with
+  floor with ``gain = 1`` (1.0-1.3 % NRMSE in roll and pitch) against 2.7-4.1 % with
   ``gain = 0`` (both from the fused attitude of :mod:`.attitude`); ``gain = 0.1`` lets the
   optimizer wander off as a free run does.
 
