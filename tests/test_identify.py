@@ -2,7 +2,7 @@
 
 The known truth: a 120 s log simulated by rovtrack from ``bluerov2-heavy`` (a multisine per
 DoF played as thruster forces, a 0.1 s thruster lag, the ``ahrs``, ``gyro`` and ``pressure``
-noise presets), written as the documented CSV at 50 Hz, identified from BASE = the truth with
+noise presets), written as the documented CSV at 100 Hz, identified from BASE = the truth with
 every coefficient x 0.5 (tests/identify_truth.py).
 """
 
@@ -64,7 +64,7 @@ def test_known_truth_excited_parameters_within_ten_percent(known):
 
 def test_known_truth_intervals_mostly_hold(known):
     """On this one log: at least 3 in 4 of the identified parameters' 95 % intervals hold the
-    truth (14 of 17 when measured; the coverage over 50 logs: test_identify_coverage.py)."""
+    truth (17 of 17 when measured; the coverage over 50 logs: test_identify_coverage.py)."""
     v, _, _, out, _ = known
     table = json.loads((out / "identify.json").read_text())["parameters"]
     held = [
