@@ -7,7 +7,8 @@ every coefficient x 0.5. What makes it hard: the AHRS's 0.5° noise times ``z_g 
 5561 N m/rad is 48 N m against a 248 N m roll excitation; the attitude smoother
 (identify/attitude.py) and the stabilized output error (identify/simulate.py) answer it.
 Measured (docs/identify.md): all 20 parameters identified, within 4.3 %, 19 of 20 intervals
-hold the truth; with the logged attitude as it is, 13 of 20 were off by more than 10 %.
+hold the truth; with the logged attitude as it is (``attitude="measured"``, ``attitude_gain=0``)
+3 are dropped and 9 of the other 17 are off by more than 10 %.
 """
 
 from __future__ import annotations
@@ -71,3 +72,19 @@ def test_rexrov_held_out_fit_near_the_noise_floor(rexrov):
     held = summary["held_out_nrmse_percent"]
     for dof, value in held["identified"].items():
         assert value < 3.0 and value < 0.1 * held["base"][dof], (dof, held)
+
+
+def test_rts_smoother_is_the_least_squares_solution():
+    """The smoother's estimate minimizes sum (y_j - x_j)^2 / r + sum (x_j+1 - x_j)^2 / q_j (the
+    maximum-likelihood path of a random walk seen through white noise): solved here densely."""
+    from rovtrack.identify.attitude import rts_random_walk
+
+    rng = np.random.default_rng(4)
+    m = 300
+    q = rng.uniform(1e-6, 1e-4, m - 1)
+    x = np.cumsum(np.concatenate([[0.3], rng.normal(0.0, np.sqrt(q))]))
+    r = 1e-3
+    y = x + rng.normal(0.0, np.sqrt(r), m)
+    D = np.diff(np.eye(m), axis=0)  # (m-1, m): x_j+1 - x_j
+    A = np.eye(m) / r + D.T @ (D / q[:, None])
+    np.testing.assert_allclose(rts_random_walk(y, q, r), np.linalg.solve(A, y / r), atol=1e-10)

@@ -8,7 +8,7 @@ the ``ahrs`` preset's 0.5° (0.0087 rad) is 48 N m of noise against a 248 N m ro
 only its level. :func:`fused_attitude` combines both:
 
 1. ``G(t)``: the gyros' body rates integrated on SO(3) from the first AHRS attitude,
-   ``G[k+1] = G[k] Exp(dt (w[k] + w[k+1]) / 2)`` (``dR/dt = R S(w)``, Fossen 2021 (2.66)).
+   ``G[k+1] = G[k] Exp(dt (w[k] + w[k+1]) / 2)`` (``dR/dt = R S(w)``, Fossen 2021 §2.2).
 2. The error ``E = R_AHRS G^T`` (a rotation in NED) at each AHRS sample, as a rotation vector
    ``e``. Without gyro error ``E`` is constant (the AHRS's noise about it); a constant gyro
    bias ``b`` (body) makes it drift as ``e(t) = c - (int_0^t G dt) b`` (to first order), so
@@ -21,8 +21,8 @@ only its level. :func:`fused_attitude` combines both:
    §9.4.2): each sample's estimate uses the whole log, past and future, so it has no lag.
 4. The attitude ``R = Exp(e_smooth) G`` (``e_smooth`` interpolated between AHRS samples), as
    ZYX Euler angles. This is the error-state (multiplicative) form of attitude estimation
-   (Solà, "Quaternion kinematics for the error-state Kalman filter", arXiv:1711.02508, 2017,
-   §7): the correction is a small rotation, so roll, pitch and yaw are fused together (a
+   (Solà, "Quaternion kinematics for the error-state Kalman filter", arXiv:1711.02508,
+   2017): the correction is a small rotation, so roll, pitch and yaw are fused together (a
    filter per Euler angle is not enough: at a yaw rate ``r`` the errors of roll and pitch turn
    into each other at ``r``, and the measured attitude's noise enters ``T(phi, theta)``).
 
@@ -69,13 +69,14 @@ def integrate_rates(start: Rotation, rates: np.ndarray, dt: float) -> Rotation:
 
 def rts_random_walk(y: np.ndarray, q: np.ndarray, r: float) -> np.ndarray:
     """Smoothed states (m,) of ``x[j+1] = x[j] + w_j`` (variance ``q[j]``) measured as
-    ``y[j] = x[j] + v`` (variance ``r``): Kalman filter forwards, RTS backwards."""
+    ``y[j] = x[j] + v`` (variance ``r``), no prior on ``x[0]`` (the filter starts from the
+    first measurement alone): Kalman filter forwards, RTS backwards."""
     m = y.size
     xf, pf, pp = np.empty(m), np.empty(m), np.empty(m)
     x, p = y[0], r
-    for j in range(m):
-        if j:
-            p += q[j - 1]
+    xf[0], pf[0], pp[0] = x, p, np.inf
+    for j in range(1, m):
+        p += q[j - 1]
         pp[j] = p
         gain = p / (p + r)
         x += gain * (y[j] - x)
