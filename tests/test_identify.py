@@ -2,7 +2,7 @@
 
 The known truth: a 120 s log simulated by rovtrack from ``bluerov2-heavy`` (a multisine per
 DoF played as thruster forces, a 0.1 s thruster lag, the ``ahrs``, ``gyro`` and ``pressure``
-noise presets), written as the documented CSV at 50 Hz, identified from BASE = the truth with
+noise presets), written as the documented CSV at 100 Hz, identified from BASE = the truth with
 every coefficient x 0.5 (tests/identify_truth.py).
 """
 
@@ -64,7 +64,7 @@ def test_known_truth_excited_parameters_within_ten_percent(known):
 
 def test_known_truth_intervals_mostly_hold(known):
     """On this one log: at least 3 in 4 of the identified parameters' 95 % intervals hold the
-    truth (14 of 17 when measured; the coverage over 50 logs: test_identify_coverage.py)."""
+    truth (17 of 17 when measured; the coverage over 50 logs: test_identify_coverage.py)."""
     v, _, _, out, _ = known
     table = json.loads((out / "identify.json").read_text())["parameters"]
     held = [
@@ -198,3 +198,35 @@ def test_ardusub_tlog_reads_back_the_simulated_dive(tmp_path):
     np.testing.assert_allclose(log.thrust, t200_thrust(pwm[::2][rows], 16.0), atol=1e-9)
     assert t200_thrust(1900.0, 16.0) == pytest.approx(5.245 * 9.80665)
     assert t200_thrust(1500.0, 16.0) == 0.0 and t200_thrust(1100.0, 16.0) < 0
+
+
+def test_ardusub_bin_reads_back_the_simulated_dive(tmp_path):
+    """A DataFlash log written with struct from a rovtrack run (ATT in centidegrees, two IMUs,
+    two EKF cores, RCOU between the attitude's samples: tests/identify_truth.py) reads back as
+    the run resampled onto the reader's grid (linear interpolation of instance 0, the PWM
+    held), to the log's quantization (0.01° attitude, float32 values)."""
+    pytest.importorskip("pymavlink")
+    from identify_truth import write_bin
+    from rovtrack.identify.ardusub import t200_thrust
+    from rovtrack.identify.logs import read_log
+    from rovtrack.kinematics import rotation_matrix_zyx
+
+    _v, r, pwm = write_bin(tmp_path / "dive.bin", 30.0)
+    log = read_log(tmp_path / "dive.bin", thrusters=8, voltage=16.0)
+    n = log.t.size
+    t_odd = r.t[1::2][:n]  # the reader's grid: the odd rows (RCOU's times)
+
+    def at_grid(x):  # instance 0 (the even rows) interpolated onto the grid
+        return np.column_stack([np.interp(t_odd, r.t[::2], c) for c in x[::2].T])
+
+    vned = np.array([rotation_matrix_zyx(*e[3:]) @ v[:3] for e, v in zip(r.eta, r.nu, strict=True)])
+    eta = at_grid(r.eta)
+    body = np.array(
+        [rotation_matrix_zyx(*e[3:]).T @ v for e, v in zip(eta, at_grid(vned), strict=True)]
+    )
+    np.testing.assert_allclose(log.t, t_odd - t_odd[0], atol=1e-9)
+    np.testing.assert_allclose(log.eta[:, 3:], eta[:, 3:], atol=1e-4)  # 0.005° rounding
+    np.testing.assert_allclose(log.eta[:, :3], eta[:, :3], atol=1e-5)
+    np.testing.assert_allclose(log.nu[:, :3], body, atol=5e-5)
+    np.testing.assert_allclose(log.nu[:, 3:], at_grid(r.nu)[:, 3:], atol=1e-6)
+    np.testing.assert_allclose(log.thrust, t200_thrust(pwm[1::2][:n], 16.0), atol=1e-9)
