@@ -32,7 +32,8 @@ class EnvBatch:
     config : the options.  scenario : the loaded scenario.  stepper : the runs.
     repeat : steps of ``dt`` per action.  steps : steps of an episode.
     action_size, obs_size : the spaces' sizes; ``obs_names`` names each observation entry.
-    obs (N, D) float32, reward (N,), stop (N,) bool: the last call's outputs.
+    obs (N, D) float32, reward (N,), stop (N,) bool, trunc (N,) bool: the last call's
+    outputs (``trunc``: at the episode's last step and not stopped).
     """
 
     def __init__(self, config: EnvConfig, num_envs: int, workers: int | None = None) -> None:
@@ -84,6 +85,7 @@ class EnvBatch:
         self.obs = np.zeros((r, self.obs_size), dtype=np.float32)
         self.reward = np.zeros(r)
         self.stop = np.zeros(r, dtype=np.bool_)
+        self.trunc = np.zeros(r, dtype=np.bool_)
         self.what = np.full(r, STEP, dtype=np.int64)
         self._args = self._arguments()
         self._parallel = r > 1 and self.stepper.workers > 1
@@ -113,6 +115,7 @@ class EnvBatch:
             self.obs,
             self.reward,
             self.stop,
+            self.trunc,
             np.zeros((1, 1)),
             st.launch,
         )
@@ -152,17 +155,18 @@ class EnvBatch:
             else:
                 self.actions[:] = actions
         self.what[:] = what
-        if self._entry is not None:  # one thread, compiled already: straight in (~1 µs)
-            self._entry(*self._args)
-            return
-        self.stepper._launch(self._kernel, self._args, self._parallel)
-        if not self._parallel:
+        if self._entry is None:  # the first call: compiles or loads the machine code
+            self.stepper._launch(self._kernel, self._args, self._parallel)
             self._entry = self.stepper._entries[self._kernel]
+        elif self._parallel:  # straight to the machine code (stepper._launch's lock)
+            self.stepper.launch_entry(self._entry, self._args)
+        else:
+            self._entry(*self._args)
 
     @property
     def truncated(self) -> np.ndarray:
-        """(N,) the episodes at their last step (and not stopped)."""
-        return (self.stepper.k >= self.steps) & ~self.stop
+        """(N,) the episodes at their last step (and not stopped): a copy of :attr:`trunc`."""
+        return self.trunc.copy()
 
     def episode_metrics(self, r: int) -> dict[str, Any]:
         """Env ``r``'s episode so far as ``rovtrack run``'s metrics (``metrics.finish`` over

@@ -12,7 +12,15 @@ The period itself is :func:`rovtrack.sim.stepwise.advance_run` (the stages of
   entries before scaling), minus ``c_divergence`` when the run stopped (diverged) or the
   position error exceeds ``max_error``;
 - the observation (:func:`observe`, layout in :mod:`.spaces`) is each raw entry divided by its
-  scale and clipped into ``[-bound, bound]`` (a non-finite entry becomes 0).
+  scale and clipped into ``[-bound, bound]`` (a non-finite entry becomes 0);
+- ``trunc[r]``: the episode is at its last step and not stopped.
+
+Memory: a period of one env touches ~100 cache lines of its rows of the packed arrays and the
+workspace (~6 KB, measured), and a step of 1024 envs touches all of them once, more than this
+machine's share of cache holds; each env was waiting on its lines (a call cost ~3.5 µs per env
+against ~1 µs for the same period inside ``run_one``, whose run stays in cache). The loops
+over envs therefore ask the processor to fetch the next env's rows while the current env
+runs (:func:`prefetch_env`, LLVM's ``llvm.prefetch``: a hint, no value changes).
 
 Configuration floats (:data:`CONFIG`): the action tag, the steps per period, the horizon and its
 stride (steps), whether the estimate and the last action are observed, the bound, the penalty
@@ -23,7 +31,10 @@ from __future__ import annotations
 
 import math
 
-from numba import prange
+from llvmlite import ir
+from numba import prange, types
+from numba.core import cgutils
+from numba.extending import intrinsic, overload
 
 from .._jit import law
 from .._shapes import Block
@@ -64,6 +75,71 @@ CONFIG = Block(
 
 #: What a call does to an env (``what[r]``): advance it, start its episode, leave it.
 STEP, RESET, HOLD = 0, 1, 2
+
+#: Bytes of a cache line (x86-64, ARMv8): the stride of :func:`prefetch_row`.
+LINE = 64
+
+
+def prefetch_line(a, r, offset):
+    """Ask the processor to bring byte ``offset`` of row ``r`` of ``a`` into its cache, for
+    writing (a hint: nothing is read or written; never faults). Plain Python: nothing."""
+
+
+@intrinsic
+def _prefetch(typingctx, a, r, offset):
+    """``llvm.prefetch(row r of a + offset, write, high locality, data)`` (LLVM Language
+    Reference, "llvm.prefetch" intrinsic)."""
+
+    def codegen(context, builder, signature, args):
+        array = context.make_array(signature.args[0])(context, builder, args[0])
+        stride = builder.extract_value(array.strides, 0)
+        start = builder.ptrtoint(array.data, cgutils.intp_t)
+        at = builder.add(start, builder.add(builder.mul(args[1], stride), args[2]))
+        i32 = ir.IntType(32)
+        fn = cgutils.get_or_insert_function(
+            builder.module,
+            ir.FunctionType(ir.VoidType(), [cgutils.voidptr_t, i32, i32, i32]),
+            "llvm.prefetch.p0",
+        )
+        builder.call(fn, [builder.inttoptr(at, cgutils.voidptr_t), i32(1), i32(3), i32(1)])
+        return context.get_dummy_value()
+
+    return types.void(a, types.intp, types.intp), codegen
+
+
+@overload(prefetch_line, inline="always")
+def _prefetch_line(a, r, offset):
+    return lambda a, r, offset: _prefetch(a, r, offset)
+
+
+@law(inline="llvm")
+def prefetch_row(a, r):
+    """:func:`prefetch_line` on every line of row ``r`` of ``a`` (C-contiguous)."""
+    for offset in range(0, a.strides[0], LINE):
+        prefetch_line(a, r, offset)
+
+
+@law(inline="llvm")
+def prefetch_env(packed, ws, r, markers):
+    """Prefetch run ``r``'s rows of what a period reads and writes: the packed model (not the
+    initial state, read at a reset only) and the workspace; the ocean's rows when the launch
+    has an ocean (``markers[1]``)."""
+    prefetch_row(packed.sim, r)
+    prefetch_row(packed.plant, r)
+    prefetch_row(packed.nominal, r)
+    prefetch_row(packed.alloc, r)
+    prefetch_row(packed.dist, r)
+    prefetch_row(packed.control, r)
+    prefetch_row(packed.ints, r)
+    prefetch_row(packed.dist_kinds, r)
+    prefetch_row(ws.x, r)
+    prefetch_row(ws.th, r)
+    prefetch_row(ws.memo, r)
+    prefetch_row(ws.acc, r)
+    prefetch_row(ws.state, r)
+    if markers[1] is not None:
+        prefetch_row(packed.env, r)
+        prefetch_row(ws.nav, r)
 
 
 @law(inline="llvm")
@@ -137,11 +213,11 @@ def observe(packed, r, ws, k, cfg, obs_scale, prev, rot, out):
 
 @law
 def env_step(packed, r, ws, k, reason, what, cfg, offset, scale, weight, obs_scale, actions,
-             prev, cmd, rot, obs, reward, stop, series, markers):  # fmt: skip
+             prev, cmd, rot, obs, reward, stop, trunc, series, markers):  # fmt: skip
     """One env's call, by ``what[r]``: :data:`STEP` advances it one period with its action,
     :data:`RESET` starts its episode again (reward 0, last action 0), :data:`HOLD` leaves it
     as it is (nothing written); then the observation. ``stop[r]``: the env diverged or its
-    position error exceeds ``max_error``."""
+    position error exceeds ``max_error``; ``trunc[r]``: not stopped, at its last step."""
     if what[r] == HOLD:
         return
     reset = what[r] == RESET
@@ -165,6 +241,7 @@ def env_step(packed, r, ws, k, reason, what, cfg, offset, scale, weight, obs_sca
     e2 = observe(packed, r, ws, k, cfg, obs_scale, prev[r], rot[r], obs[r])
     n = packed.ints[r, I_DOF]
     stop[r] = reason[r] != OK or not e2 <= cfg[C_MAX_ERROR] ** 2
+    trunc[r] = k[r] >= packed.ints[r, I_STEPS] and not stop[r]
     if not reset:
         cost = 0.0
         for i in range(n):
@@ -177,17 +254,25 @@ def env_step(packed, r, ws, k, reason, what, cfg, offset, scale, weight, obs_sca
 
 @law(parallel=True)
 def step_envs(packed, ws, k, reason, what, cfg, offset, scale, weight, obs_scale, actions,
-              prev, cmd, rot, obs, reward, stop, series, markers):  # fmt: skip
-    """:func:`env_step` for every env, over numba's threads."""
-    for r in prange(packed.ints.shape[0]):
+              prev, cmd, rot, obs, reward, stop, trunc, series, markers):  # fmt: skip
+    """:func:`env_step` for every env, over numba's threads, each prefetching the next env's
+    rows first (:func:`prefetch_env`)."""
+    runs = packed.ints.shape[0]
+    for r in prange(runs):
+        if r + 1 < runs:
+            prefetch_env(packed, ws, r + 1, markers)
         env_step(packed, r, ws, k, reason, what, cfg, offset, scale, weight, obs_scale,
-                 actions, prev, cmd, rot, obs, reward, stop, series, markers)  # fmt: skip
+                 actions, prev, cmd, rot, obs, reward, stop, trunc, series, markers)  # fmt: skip
 
 
 @law
 def step_env(packed, ws, k, reason, what, cfg, offset, scale, weight, obs_scale, actions,
-             prev, cmd, rot, obs, reward, stop, series, markers):  # fmt: skip
-    """:func:`env_step` for every env on the calling thread (one env: no thread pool)."""
-    for r in range(packed.ints.shape[0]):
+             prev, cmd, rot, obs, reward, stop, trunc, series, markers):  # fmt: skip
+    """:func:`env_step` for every env on the calling thread (one env: no thread pool), as
+    :func:`step_envs`."""
+    runs = packed.ints.shape[0]
+    for r in range(runs):
+        if r + 1 < runs:
+            prefetch_env(packed, ws, r + 1, markers)
         env_step(packed, r, ws, k, reason, what, cfg, offset, scale, weight, obs_scale,
-                 actions, prev, cmd, rot, obs, reward, stop, series, markers)  # fmt: skip
+                 actions, prev, cmd, rot, obs, reward, stop, trunc, series, markers)  # fmt: skip

@@ -61,6 +61,7 @@ class TrackingVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self._done = np.zeros(num_envs, dtype=np.bool_)
+        self._ended = False  # any of _done
         self._started = False
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -71,21 +72,24 @@ class TrackingVectorEnv(VectorEnv):
         self._started = True
         batch.call(RESET)
         self._done[:] = False
+        self._ended = False
         return batch.obs.copy(), {}
 
     def step(self, actions):
         batch = self.batch
         if self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP:
             return self._step_same(actions)
-        what = STEP
-        restart = self._done
-        if restart.any():
+        if self._ended:  # the envs whose episode ended last step start again
+            restart = self._done
             batch.draw(restart)
-            what = np.where(restart, RESET, STEP)
-        batch.call(what, actions)
-        terminated = batch.stop & ~restart
-        truncated = batch.truncated & ~restart
+            batch.call(np.where(restart, RESET, STEP), actions)
+            terminated = batch.stop & ~restart
+            truncated = batch.trunc & ~restart
+        else:
+            batch.call(STEP, actions)
+            terminated, truncated = batch.stop.copy(), batch.trunc.copy()
         self._done = terminated | truncated
+        self._ended = bool(self._done.any())
         return batch.obs.copy(), batch.reward.copy(), terminated, truncated, {}
 
     def _step_same(self, actions):

@@ -13,6 +13,7 @@ periods (:meth:`Stepper.replace`): its rows of the packed arrays are overwritten
 
 from __future__ import annotations
 
+import mmap
 import threading
 from collections.abc import Sequence
 
@@ -38,6 +39,11 @@ from .pack import pack
 #: numba's pool takes one parallel launch at a time (as ``engines._POOL_LOCK``).
 _POOL_LOCK = threading.Lock()
 
+#: Huge page (bytes; x86-64 Linux's transparent huge pages) and the batch size from which
+#: the runs' arrays are moved onto them (:func:`_on_huge_pages`).
+HUGE_PAGE = 2 << 20
+HUGE_FROM = 2 * HUGE_PAGE
+
 
 class Stepper:
     """``N`` closed loops advanced one control period at a time.
@@ -54,8 +60,7 @@ class Stepper:
         self.loops = list(loops)
         if not self.loops:
             raise ValueError("a Stepper needs at least one closed loop")
-        self.packed = pack(self.loops)
-        self.ws = workspace(self.packed, MEMO_SIZE)
+        self.packed, self.ws = _on_huge_pages(*_fresh(self.loops))
         self.launch = markers(self.packed)
         runs = len(self.loops)
         self.k = np.zeros(runs, dtype=np.int64)
@@ -98,6 +103,17 @@ class Stepper:
                 numba.set_num_threads(threads)
                 entry(*args)
         else:
+            entry(*args)
+
+    def launch_entry(self, entry, args: tuple) -> None:
+        """``entry(*args)``: the machine code :meth:`_launch` found, on :attr:`workers`
+        threads (numba's pool: one launch at a time). numba's ``set_num_threads`` (a few µs)
+        only when the calling thread's setting differs."""
+        import numba
+
+        with _POOL_LOCK:
+            if numba.get_num_threads() != self.workers:
+                numba.set_num_threads(self.workers)
             entry(*args)
 
     def reset(self, which: np.ndarray | None = None) -> None:
@@ -175,6 +191,49 @@ class Stepper:
         if one.table.size > 1 and not np.array_equal(one.table, self.packed.table):
             raise RovtrackError("a replaced run must have the batch's allocation tables")
         self.loops[r] = loop
+
+
+def _fresh(loops: Sequence) -> tuple:
+    """The packed arrays of ``loops`` and a fresh workspace for them."""
+    packed = pack(loops)
+    return packed, workspace(packed, MEMO_SIZE)
+
+
+def _on_huge_pages(packed, ws) -> tuple:
+    """``packed`` and ``ws`` copied, array by array, into one block of memory that Linux is
+    asked to back with transparent huge pages (``madvise(MADV_HUGEPAGE)``), for batches of
+    at least :data:`HUGE_FROM` bytes; the same arrays (shapes, types, values) otherwise.
+
+    A step of ``N`` runs touches every run's rows of ~15 arrays: with 4 KiB pages, 1024 runs
+    need ~2000 address translations a step, as many as the processor's TLB holds, and the
+    step waited on page walks (measured: ~20 % of a vector env's step). Where huge pages are
+    off or unknown (other systems), the block is ordinary memory: only slower.
+    """
+    arrays = [a for nt in (packed, ws) for a in nt if isinstance(a, np.ndarray)]
+    total = sum(_lines(a.nbytes) for a in arrays)
+    if total < HUGE_FROM:
+        return packed, ws
+    block = mmap.mmap(-1, total + HUGE_PAGE)
+    if hasattr(mmap, "MADV_HUGEPAGE"):
+        block.madvise(mmap.MADV_HUGEPAGE)
+    memory = np.frombuffer(block, dtype=np.uint8)
+    at = -memory.ctypes.data % HUGE_PAGE  # the first array at a huge page's start
+
+    def moved(a):
+        nonlocal at
+        if not isinstance(a, np.ndarray):
+            return a
+        copy = memory[at : at + a.nbytes].view(a.dtype).reshape(a.shape)
+        copy[...] = a
+        at += _lines(a.nbytes)
+        return copy
+
+    return tuple(type(nt)(*[moved(a) for a in nt]) for nt in (packed, ws))
+
+
+def _lines(nbytes: int) -> int:
+    """``nbytes`` rounded up to whole cache lines (64 bytes)."""
+    return -(-nbytes // 64) * 64
 
 
 def _put_row(target: np.ndarray, r: int, row: np.ndarray, name: str) -> None:
