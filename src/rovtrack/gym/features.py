@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 
-from llvmlite import ir
+from llvmlite import binding, ir
 from numba import prange, types
 from numba.core import cgutils
 from numba.extending import intrinsic, overload
@@ -78,6 +78,9 @@ STEP, RESET, HOLD = 0, 1, 2
 
 #: Bytes of a cache line (x86-64, ARMv8): the stride of :func:`prefetch_row`.
 LINE = 64
+#: ``llvm.prefetch``'s name for an opaque pointer (``p0``), LLVM 17 and later (tested with
+#: llvmlite 0.50, LLVM 22); with an older LLVM the hint is left out (nothing else changes).
+PREFETCH = "llvm.prefetch.p0" if binding.llvm_version_info[0] >= 17 else None
 
 
 def prefetch_line(a, r, offset):
@@ -91,6 +94,8 @@ def _prefetch(typingctx, a, r, offset):
     Reference, "llvm.prefetch" intrinsic)."""
 
     def codegen(context, builder, signature, args):
+        if PREFETCH is None:
+            return context.get_dummy_value()
         array = context.make_array(signature.args[0])(context, builder, args[0])
         stride = builder.extract_value(array.strides, 0)
         start = builder.ptrtoint(array.data, cgutils.intp_t)
@@ -99,7 +104,7 @@ def _prefetch(typingctx, a, r, offset):
         fn = cgutils.get_or_insert_function(
             builder.module,
             ir.FunctionType(ir.VoidType(), [cgutils.voidptr_t, i32, i32, i32]),
-            "llvm.prefetch.p0",
+            PREFETCH,
         )
         builder.call(fn, [builder.inttoptr(at, cgutils.voidptr_t), i32(1), i32(3), i32(1)])
         return context.get_dummy_value()
