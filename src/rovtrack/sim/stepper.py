@@ -54,6 +54,9 @@ class Stepper:
     packed, ws : their packed arrays and workspace (:mod:`.layout`).
     k : (N,) steps done by each run.  reason : (N,) ``layout.OK`` or why it stopped.
     workers : threads of the compiled calls (default all of numba's; 1: the calling thread).
+
+    A batch of at least :data:`HUGE_FROM` bytes keeps ``packed`` and ``ws`` on transparent
+    huge pages (:func:`_on_huge_pages`: the same arrays, in other memory).
     """
 
     def __init__(self, loops: Sequence, workers: int | None = None) -> None:
