@@ -68,6 +68,7 @@ typer.testing._get_command = _built_once(typer.testing._get_command)
 SLOW_FIRST = (
     "test_identify_coverage.py",
     "test_identify.py",
+    "test_identify_rexrov.py",
     "test_tune_scheduler.py",
     "test_report.py",
     "test_benchmark_ablation.py",
