@@ -65,6 +65,8 @@ typer.testing._get_command = _built_once(typer.testing._get_command)
 #: - test_identify_coverage, test_identify (~20 s, ~15 s): a 2000 s and a 120 s log simulated
 #:   on the Python engine, then 50 + 1 identifications (the coverage of the intervals needs
 #:   50 noise realizations; the known truth a log long enough to excite every DoF).
+#: - test_identify_rexrov (~14 s): a 120 s rexrov log, its attitude smoothed and identified
+#:   from BASE x 0.5 (the known truth of a stiff vehicle needs the whole excitation).
 SLOW_FIRST = (
     "test_identify_coverage.py",
     "test_identify.py",
