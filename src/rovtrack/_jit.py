@@ -172,13 +172,20 @@ def guard_cache() -> bool:
 guard_cache()
 
 
+def compiles_ours(ev: event.Event) -> bool:
+    """Whether numba's ``numba:compile`` event ``ev`` compiles a function of rovtrack."""
+    dispatcher = ev.data.get("dispatcher") if isinstance(ev.data, dict) else None
+    module = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
+    return module.split(".")[0] == __name__.split(".")[0]
+
+
 class _ScalarCodegen(event.Listener):
     """Compile rovtrack's laws without LLVM's loop and SLP vectorizers.
 
     The laws loop over 4-8 components with trip counts known only at run time (or unrolled
     once the caller's constant reaches them), where a vector body with its scalar remainder and
     run-time checks buys nothing: the step took the same time with and without them (measured,
-    docs/engine.md "Compilation"), while they cost ~20 % of LLVM's time at a cold start. The
+    docs/engine.md "Compilation"), while they cost 10-20 % of LLVM's time at a cold start. The
     results are the same bits either way (no ``fastmath``: nothing is reassociated).
 
     numba reads ``config.LOOP_VECTORIZE`` / ``SLP_VECTORIZE`` whenever it builds a pass
@@ -196,14 +203,8 @@ class _ScalarCodegen(event.Listener):
         self._saved: dict[str, object] = {}
         self._chosen = {name for name in self._SETTINGS if "NUMBA_" + name in os.environ}
 
-    @staticmethod
-    def _ours(ev: event.Event) -> bool:
-        dispatcher = ev.data.get("dispatcher") if isinstance(ev.data, dict) else None
-        module = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
-        return module.split(".")[0] == __name__.split(".")[0]
-
     def on_start(self, ev: event.Event) -> None:
-        if self._depth == 0 and not self._ours(ev):
+        if self._depth == 0 and not compiles_ours(ev):
             return
         if self._depth == 0:
             for name in self._SETTINGS:

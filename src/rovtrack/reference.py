@@ -117,12 +117,12 @@ def reference(tag, p, nk, t, eta_d, rate, accel, paths):
         raise ValueError("unknown trajectory tag")
 
 
+_PATH_TAGS = (CIRCLE_TAG, HELIX_TAG, LAWNMOWER_TAG)
+
+
 def paths_marker(tag: int) -> bool | None:
     """The ``paths`` marker of :func:`reference` for trajectory kind ``tag``."""
     return True if tag in _PATH_TAGS else None
-
-
-_PATH_TAGS = (CIRCLE_TAG, HELIX_TAG, LAWNMOWER_TAG)
 
 
 @law

@@ -121,10 +121,17 @@ def _streams(path: Path, table: dict, binary: bool) -> dict[str, tuple[np.ndarra
         if len(rows[key]) < 2:
             raise LogError(str(path), kind, "missing: expected this message throughout the log")
         a = np.array(rows[key], dtype=float)
-        a = a[np.argsort(a[:, 0], kind="stable")]
-        a = a[np.concatenate([[True], np.diff(a[:, 0]) > 0])]  # one row per time stamp
-        out[key] = (a[:, 0], a[:, 1:])
+        out[key] = time_ordered(a[:, 0], a[:, 1:])
     return out
+
+
+def time_ordered(t: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A stream ``(times, values (k, c))`` sorted by time (stable), one row per time stamp
+    (the first of duplicates)."""
+    order = np.argsort(t, kind="stable")
+    t, values = t[order], values[order]
+    keep = np.concatenate([[True], np.diff(t) > 0])
+    return t[keep], values[keep]
 
 
 def common_grid(source: str, streams: dict, rate: float) -> np.ndarray:

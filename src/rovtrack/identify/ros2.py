@@ -40,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .ardusub import common_grid, resample_on
+from .ardusub import common_grid, resample_on, time_ordered
 from .logs import Log, LogError, check
 
 #: ENU (x east, y north, z up) to NED coordinates.
@@ -134,11 +134,7 @@ def _stream(rows, values, origin: int) -> tuple[np.ndarray, np.ndarray]:
     """(times s after ``origin`` ns, values (k, c)) sorted, one row per time (the difference
     taken in integer nanoseconds: an epoch's seconds in a float lose the microseconds)."""
     t = np.array([(r[0] - origin) * 1e-9 for r in rows])
-    v = np.array([values(r[1]) for r in rows], dtype=float)
-    order = np.argsort(t, kind="stable")
-    t, v = t[order], v[order]
-    keep = np.concatenate([[True], np.diff(t) > 0])
-    return t[keep], v[keep]
+    return time_ordered(t, np.array([values(r[1]) for r in rows], dtype=float))
 
 
 def read_bag(path: str | Path, topics: Topics, thrusters: int, rate: float = 50.0) -> Log:

@@ -25,11 +25,9 @@ from typing import Any, TypeVar
 
 from numba.core import event
 
+from .._jit import compiles_ours
+
 T = TypeVar("T")
-
-#: The package whose laws count as "the engine".
-_PACKAGE = __name__.split(".")[0]
-
 
 #: A burst of compiles ends when none has run for this long (s): numba compiles a kernel as
 #: dozens of nested and consecutive units, reported as one.
@@ -130,18 +128,12 @@ _GUARD = _MainThreadGuard()
 class _CompileListener(event.Listener):
     """numba's ``numba:compile`` events of rovtrack's laws -> the reporter."""
 
-    @staticmethod
-    def _ours(ev: event.Event) -> bool:
-        dispatcher = ev.data.get("dispatcher") if isinstance(ev.data, dict) else None
-        module = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
-        return module.split(".")[0] == _PACKAGE
-
     def on_start(self, ev: event.Event) -> None:
-        if self._ours(ev):
+        if compiles_ours(ev):
             _REPORTER.begin()
 
     def on_end(self, ev: event.Event) -> None:
-        if self._ours(ev):
+        if compiles_ours(ev):
             _REPORTER.end()
 
 

@@ -67,8 +67,9 @@ def record(k, has_estimate, log_every, ref, series, ints, nominal, x, th, acc, s
     model (``nu_dot`` from stage 1, ``nu`` the true state, not what the controller measured;
     on 6 DoF ``N0`` at the true attitude); the error ``eta_d - eta`` over the vehicle's DoF,
     angles wrapped; row ``k // log_every`` of ``series`` is written when ``log_every > 0``
-    divides ``k``. ``c``: the controller's DoF, ``ints[I_CTRL_DOF]``, given as a constant by
-    the caller (so that LLVM unrolls the loops over it).
+    divides ``k``. ``c``: the controller's DoF, ``ints[I_CTRL_DOF]``: a constant in the
+    caller (:func:`.step.post_command`), which LLVM propagates into this law once inlined and
+    unrolls the loops over; numba sees a plain integer, so it compiles the law once.
     """
     n = ints[I_DOF]
     m = ints[I_THRUSTERS]
