@@ -14,7 +14,6 @@ periods (:meth:`Stepper.replace`): its rows of the packed arrays are overwritten
 from __future__ import annotations
 
 import mmap
-import threading
 from collections.abc import Sequence
 
 import numpy as np
@@ -22,7 +21,7 @@ import numpy as np
 from ..errors import RovtrackError
 from ..kinds import ACTIONS
 from ..ocean.disturbance import MEMO_SIZE
-from .engines import _compiling, _threads
+from .engines import _POOL_LOCK, _compiling, _threads
 from .layout import (
     I_CTRL_DOF,
     I_DOF,
@@ -35,9 +34,6 @@ from .layout import (
     workspace,
 )
 from .pack import pack
-
-#: numba's pool takes one parallel launch at a time (as ``engines._POOL_LOCK``).
-_POOL_LOCK = threading.Lock()
 
 #: Huge page (bytes; x86-64 Linux's transparent huge pages) and the batch size from which
 #: the runs' arrays are moved onto them (:func:`_on_huge_pages`).
