@@ -115,6 +115,26 @@ def test_ctrl_c_at_any_moment_of_a_cold_start_exits_130_with_one_note(tmp_path):
         assert not out.exists()
 
 
+def test_an_interrupt_wrapped_by_a_class_creation_is_still_an_interrupt():
+    """A Ctrl-C inside a descriptor's ``__set_name__`` (an import creating a class) arrives as
+    a RuntimeError caused by the KeyboardInterrupt; the console script treats it as Ctrl-C
+    (CI once saw it escape as a traceback, in the standard library's ipaddress)."""
+    from rovtrack._entry import _an_interrupt
+
+    class Interrupting:
+        def __set_name__(self, owner, name):
+            raise KeyboardInterrupt
+
+    with pytest.raises(RuntimeError) as caught:
+
+        class Module:  # created for its side effect
+            field = Interrupting()
+
+    assert _an_interrupt(caught.value)
+    assert _an_interrupt(KeyboardInterrupt())
+    assert not _an_interrupt(RuntimeError("not an interrupt"))
+
+
 def test_ctrl_c_during_a_cold_compile_exits_130_at_once_and_keeps_the_cache(tmp_path):
     """Ctrl-C in a cold compile: exit 130 within seconds, nothing written; then a paper-mode
     run on that cache completes, equals this process's run, and has compiled no law of a

@@ -18,7 +18,23 @@ def main() -> int | None:
     console script's ``sys.exit(main())`` when it ends without ``SystemExit``."""
     try:
         from .cli import main as run_command_line
-    except KeyboardInterrupt:
+    except BaseException as exc:
+        if not _an_interrupt(exc):
+            raise
         sys.stderr.write("rovtrack: note: interrupted (Ctrl-C)\n")
         return _INTERRUPTED
     return run_command_line()
+
+
+def _an_interrupt(exc: BaseException | None) -> bool:
+    """Whether ``exc`` is a ``KeyboardInterrupt`` or was raised by one. Python wraps what a
+    descriptor's ``__set_name__`` raises in a ``RuntimeError``, so a Ctrl-C that lands while a
+    module's class is created (e.g. the standard library's ``ipaddress`` with its
+    ``cached_property``) arrives as a ``RuntimeError`` caused by the interrupt (seen in CI)."""
+    seen = 0
+    while exc is not None and seen < 16:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        exc = exc.__cause__ or exc.__context__
+        seen += 1
+    return False
